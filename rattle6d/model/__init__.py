@@ -1,0 +1,1 @@
+"""Robot model layer: URDF -> Pinocchio, composite body, inertial parameters."""
