@@ -1,0 +1,94 @@
+"""URDF as a document (yourdfpy): load, validate physically, compose robot + fragments."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from xml.etree import ElementTree
+
+import numpy as np
+import yourdfpy
+
+from rattle6d.exceptions import ParameterError, URDFError
+from rattle6d.model.parameters import check_physical
+
+
+def load_document(path: Path, fragment: bool = False) -> yourdfpy.URDF:
+    """Load and validate one URDF file.
+
+    Args:
+        path: URDF file.
+        fragment: A fragment (carriage, payload) may have joints whose parent is a
+            link of the robot it attaches to; a full robot must be self-contained.
+
+    Raises:
+        URDFError: Missing file, malformed XML, a broken reference or a
+            non-physical inertial, with the file and the element named.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise URDFError(f"{path}: URDF file not found")
+    try:
+        ElementTree.parse(path)
+    except ElementTree.ParseError as err:
+        raise URDFError(f"{path}: malformed XML ({err})") from None
+    try:
+        doc = yourdfpy.URDF.load(
+            str(path), build_scene_graph=not fragment, load_meshes=False
+        )
+    except Exception as err:  # yourdfpy raises assorted types on bad content
+        raise URDFError(f"{path}: invalid URDF ({type(err).__name__}: {err})") from None
+    if not doc.robot.links:
+        raise URDFError(f"{path}: URDF has no <link>")
+    for link in doc.robot.links:
+        for geom in [*link.collisions, *link.visuals]:
+            if geom.geometry is not None and geom.geometry.mesh is not None:
+                raise URDFError(
+                    f"{path}: link '{link.name}' uses a mesh; rattle6d needs primitive "
+                    "shapes (box, cylinder, sphere)"
+                )
+        check_link_inertial(path, link)
+    return doc
+
+
+def check_link_inertial(path: Path, link: yourdfpy.Link) -> None:
+    """Raise :class:`URDFError` if a link's <inertial> is not a real rigid body."""
+    inertial = link.inertial
+    if inertial is None:
+        return
+    where = f"{path}: link '{link.name}' <inertial>"
+    mass = inertial.mass if inertial.mass is not None else float("nan")
+    inertia = np.asarray(inertial.inertia if inertial.inertia is not None else np.full((3, 3), np.nan))
+    try:
+        check_physical(float(mass), inertia, where)
+    except ParameterError as err:
+        raise URDFError(str(err)) from None
+
+
+def compose(robot: yourdfpy.URDF, fragments: list[tuple[Path, yourdfpy.URDF]]) -> str:
+    """Attach fragments to a robot document and return the combined URDF XML.
+
+    Every joint of a fragment whose parent is not in the fragment must name a
+    link of the robot (or of an earlier fragment).
+
+    Raises:
+        URDFError: Unknown parent link, or a link name used twice.
+    """
+    combined = copy.deepcopy(robot.robot)
+    names = {link.name for link in combined.links}
+    for path, frag in fragments:
+        own = {link.name for link in frag.robot.links}
+        clash = own & names
+        if clash:
+            raise URDFError(f"{path}: link name(s) {sorted(clash)} already exist in the robot")
+        for joint in frag.robot.joints:
+            if joint.parent not in own and joint.parent not in names:
+                raise URDFError(
+                    f"{path}: joint '{joint.name}' attaches to unknown link '{joint.parent}'; "
+                    f"known links: {', '.join(sorted(names))}"
+                )
+        combined.links += copy.deepcopy(frag.robot.links)
+        combined.joints += copy.deepcopy(frag.robot.joints)
+        names |= own
+    doc = yourdfpy.URDF(robot=combined, build_scene_graph=False, load_meshes=False)
+    return doc.write_xml_string().decode()
