@@ -102,9 +102,8 @@ class Robot:
             self.full_model, self.xml, pin.GeometryType.COLLISION
         )
         self.q_grasp = self._grasp_configuration(self.full_model, spec)
-        self.arm_joint_ids = [
-            j for j in range(2, self.full_model.njoints)
-        ]  # every joint but universe and root
+        # every joint but the universe and the root is locked at the grasp pose
+        self.arm_joint_ids = list(range(2, self.full_model.njoints))
 
         base_inertia = self._composite_inertia(self.full_model, self.q_grasp)
         robot_model = pin.buildModelFromXML(self._robot_only_xml, root)
@@ -175,9 +174,8 @@ class Robot:
             if not model.existJointName(name):
                 raise URDFError(f"{spec.urdf}: arm joint '{name}' missing from the URDF")
             jid = model.getJointId(name)
-            lo, hi = model.lowerPositionLimit[model.idx_qs[jid]], model.upperPositionLimit[
-                model.idx_qs[jid]
-            ]
+            iq = model.idx_qs[jid]
+            lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
             if not lo - 1e-9 <= value <= hi + 1e-9:
                 raise URDFError(
                     f"{spec.urdf}: grasp angle of '{name}' must be in [{lo:g}, {hi:g}] rad, "
@@ -201,4 +199,6 @@ def _local_aabb_corners(geometry: coal.CollisionGeometry) -> np.ndarray:
     geometry.computeLocalAABB()
     aabb = geometry.aabb_local
     lo, hi = np.asarray(aabb.min_), np.asarray(aabb.max_)
-    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    return np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    )

@@ -58,9 +58,9 @@ def check_link_inertial(path: Path, link: yourdfpy.Link) -> None:
         return
     where = f"{path}: link '{link.name}' <inertial>"
     mass = inertial.mass if inertial.mass is not None else float("nan")
-    inertia = np.asarray(inertial.inertia if inertial.inertia is not None else np.full((3, 3), np.nan))
+    inertia = inertial.inertia if inertial.inertia is not None else np.full((3, 3), np.nan)
     try:
-        check_physical(float(mass), inertia, where)
+        check_physical(float(mass), np.asarray(inertia), where)
     except ParameterError as err:
         raise URDFError(str(err)) from None
 
