@@ -1,0 +1,68 @@
+import math
+
+import numpy as np
+import pytest
+
+from rattle6d.exceptions import ParameterError
+from rattle6d.planning.gamma import (
+    ConstantGamma,
+    CovarianceGamma,
+    ExponentialGamma,
+    StepGamma,
+    build_gamma_schedule,
+)
+
+
+def test_constant():
+    g = ConstantGamma(3.0)
+    assert g(0.0) == g(1e6) == 3.0
+
+
+def test_step_by_quarters():
+    g = StepGamma(10.0, horizon_s=100.0)
+    times = [0.0, 24.9, 25.0, 49.9, 50.0, 74.9, 75.0, 100.0, 500.0, -1.0]
+    expected = [10.0, 10.0, 8.0, 8.0, 4.0, 4.0, 0.0, 0.0, 0.0, 10.0]
+    assert [g(t) for t in times] == pytest.approx(expected)
+
+
+def test_exponential_time_constant_is_fraction_of_horizon():
+    g = ExponentialGamma(5.0, horizon_s=120.0)  # tau = 12 s (paper: 1/10)
+    assert g.time_constant_s == pytest.approx(12.0)
+    assert g(0.0) == pytest.approx(5.0)
+    assert g(12.0) == pytest.approx(5.0 / math.e)
+    assert g(36.0) == pytest.approx(5.0 * math.exp(-3))
+    cut = ExponentialGamma(5.0, horizon_s=80.0, time_constant_fraction=1 / 8, cutoff=0.1)
+    tau = 10.0
+    assert cut(tau * math.log(10) - 1e-6) > 0.0
+    assert cut(tau * math.log(10) + 1e-6) == 0.0
+
+
+def test_covariance_driven_falls_and_turns_off_at_target():
+    target = (0.5, math.inf, 0.01)
+    g = CovarianceGamma(2.0, target)
+    far = np.diag([10.0**2, 1.0, 1.0**2])
+    assert g(0.0, far) == pytest.approx(2.0 * (1 - (0.01 / 1.0) ** 2))
+    # least converged parameter drives: r = min(0.5/1, 0.01/0.02) = 0.5
+    mid = np.diag([1.0**2, 123.0, 0.02**2])
+    assert g(0.0, mid) == pytest.approx(2.0 * 0.75)
+    values = [g(0.0, np.array([s**2 * 0.25, 1.0, s**2 * 1e-4])) for s in (8, 4, 2, 1.5, 1.1)]
+    assert all(a > b for a, b in zip(values, values[1:], strict=False))
+    at_target = np.diag([0.5**2, 99.0, 0.01**2])
+    assert g(0.0, at_target) == 0.0
+    assert g(0.0, at_target * 0.5) == 0.0
+    # untargeted parameter never matters; broken covariance -> no excitation
+    assert g(0.0, np.array([np.nan, 1.0, 1.0])) == 0.0
+    with pytest.raises(ParameterError):
+        g(0.0, None)
+
+
+def test_bad_inputs_raise_clear_errors():
+    with pytest.raises(ParameterError, match="gamma0"):
+        ConstantGamma(-1.0)
+    with pytest.raises(ParameterError, match="horizon_s"):
+        StepGamma(1.0, 0.0)
+    with pytest.raises(ParameterError, match="target_std"):
+        CovarianceGamma(1.0, (math.inf,))
+    with pytest.raises(ParameterError, match="allowed"):
+        build_gamma_schedule("linear", 1.0)
+    assert isinstance(build_gamma_schedule("exponential", 1.0, 50.0), ExponentialGamma)
