@@ -25,7 +25,7 @@ class GammaSchedule(Protocol):
     """Information weight as a function of time and parameter covariance."""
 
     def __call__(self, time_s: float, covariance: np.ndarray | None = None) -> float:
-        """Weight :math:`\\gamma \\ge 0` at ``time_s`` [s] since the global plan's start."""
+        r"""Weight :math:`\gamma \ge 0` at ``time_s`` [s] since the global plan's start."""
         ...
 
 
@@ -43,7 +43,7 @@ def _check_positive(name: str, value: float) -> float:
 
 @dataclass(frozen=True)
 class ConstantGamma:
-    """:math:`\\gamma(t) = \\gamma_0`.
+    r""":math:`\gamma(t) = \gamma_0`.
 
     Attributes:
         gamma0: The weight (>= 0; 0 gives the non-informative planner).
@@ -118,7 +118,7 @@ class ExponentialGamma:
 
     @property
     def time_constant_s(self) -> float:
-        """:math:`\\tau` [s]."""
+        r""":math:`\tau` [s]."""
         return self.time_constant_fraction * self.horizon_s
 
     def __call__(self, time_s: float, covariance: np.ndarray | None = None) -> float:
@@ -134,7 +134,9 @@ class CovarianceGamma:
     With :math:`r = \min_i \sigma^{target}_i / \sigma_i` over the targeted
     parameters (the least converged one drives),
 
-    .. math:: \gamma = \gamma_0 (1 - r^2) \text{ for } r < 1, \qquad \gamma = 0 \text{ for } r \ge 1.
+    .. math::
+        \gamma = \gamma_0 (1 - r^2) \text{ for } r < 1, \qquad
+        \gamma = 0 \text{ for } r \ge 1.
 
     It falls continuously as the standard deviations approach the targets and
     is exactly zero once every targeted parameter is at or below its target.

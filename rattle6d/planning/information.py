@@ -128,7 +128,6 @@ def criterion_expr(m, weights, criterion: Criterion = "A", pivot_floor: float = 
         Scalar CasADi expression.
     """
     check_criterion(criterion)
-    n = m.shape[0]
     m = 0.5 * (m + m.T)
     m_inv = inverse_expr(m, pivot_floor)
     sw = ca.sqrt(weights)

@@ -1,3 +1,4 @@
+import itertools
 import math
 
 import numpy as np
@@ -46,7 +47,7 @@ def test_covariance_driven_falls_and_turns_off_at_target():
     mid = np.diag([1.0**2, 123.0, 0.02**2])
     assert g(0.0, mid) == pytest.approx(2.0 * 0.75)
     values = [g(0.0, np.array([s**2 * 0.25, 1.0, s**2 * 1e-4])) for s in (8, 4, 2, 1.5, 1.1)]
-    assert all(a > b for a, b in zip(values, values[1:], strict=False))
+    assert all(a > b for a, b in itertools.pairwise(values))
     at_target = np.diag([0.5**2, 99.0, 0.01**2])
     assert g(0.0, at_target) == 0.0
     assert g(0.0, at_target * 0.5) == 0.0
