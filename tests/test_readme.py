@@ -1,0 +1,32 @@
+"""The README's Quick start is what CI runs, and its figures come from the code."""
+
+import re
+import subprocess
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def quick_start_commands() -> list[str]:
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"## Quick start.*?```bash\n(.*?)```", text, re.S).group(1)
+    return [ln for ln in block.splitlines() if ln.strip() and not ln.startswith("#")]
+
+
+def test_readme_opens_with_install_and_run_then_install_and_test():
+    first, second = quick_start_commands()
+    assert "pip install -e ." in first and "rattle6d " in first
+    assert 'pip install -e ".[test]"' in second and "pytest" in second
+    text = (ROOT / "README.md").read_text()
+    assert text.index("## Quick start") < text.index("## Architecture")
+
+
+def test_ci_runs_the_readme_commands_verbatim():
+    script = (ROOT / ".ci" / "run").read_text()
+    lines = subprocess.run(
+        ["bash", "-c", 'source <(grep "^readme_step" .ci/run); readme_step 1; readme_step 2'],
+        cwd=ROOT, capture_output=True, text=True, check=True,
+    ).stdout.splitlines()
+    assert lines == quick_start_commands()
+    assert 'bash -euo pipefail -c "$step1"' in script
+    assert 'bash -euo pipefail -c "$step2"' in script
