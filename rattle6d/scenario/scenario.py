@@ -1,0 +1,101 @@
+"""The Scenario: one validated, frozen description of a RATTLE run (any mode)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rattle6d.model.spec import Mode, RobotSpec
+from rattle6d.scenario.settings import (
+    ControllerSettings,
+    EstimatorSettings,
+    Limits,
+    LocalPlannerSettings,
+    PlannerSettings,
+    RunSettings,
+    SimulatorSettings,
+)
+from rattle6d.scenario.world import Vec3, World
+
+
+@dataclass(frozen=True)
+class StartState:
+    """Initial state of the robot's body frame (CM0) in the world.
+
+    Attributes:
+        position_m: Position of CM0 [m] (z = 0 on the granite table).
+        velocity_mps: Linear velocity of CM0 in the world frame [m/s].
+        attitude_quat_xyzw: Attitude of the body frame (unit quaternion x, y, z, w).
+        angular_velocity_body_radps: Angular velocity in the body frame [rad/s].
+    """
+
+    position_m: Vec3
+    velocity_mps: Vec3 = (0.0, 0.0, 0.0)
+    attitude_quat_xyzw: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    angular_velocity_body_radps: Vec3 = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Goal:
+    """Goal region of CM0.
+
+    Attributes:
+        position_m: Goal position [m].
+        tolerance_m: Accepted distance to it [m].
+        attitude_quat_xyzw: Goal attitude, or ``None`` (any).
+        attitude_tolerance_rad: Accepted attitude error [rad].
+    """
+
+    position_m: Vec3
+    tolerance_m: float = 0.1
+    attitude_quat_xyzw: tuple[float, float, float, float] | None = None
+    attitude_tolerance_rad: float = 0.1
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A parsed scenario file.
+
+    Attributes:
+        name: Scenario name (default: the file stem).
+        mode: ``granite`` (3-DOF table) or ``iss`` (6-DOF).
+        robot: Robot, attachments and payload.
+        start: Start state.
+        goal: Goal region.
+        world: Keep-in / keep-out zones and obstacles.
+        limits: Actuator and motion limits.
+        planner: Global planner settings.
+        local_planner: Local planner settings.
+        controller: Controller settings.
+        estimator: Estimator settings.
+        simulator: Simulator settings.
+        run: Loop settings.
+        description: Free text.
+        source: File it was read from (``None`` if built in code).
+    """
+
+    name: str
+    mode: Mode
+    robot: RobotSpec
+    start: StartState
+    goal: Goal
+    world: World
+    limits: Limits = field(default_factory=Limits)
+    planner: PlannerSettings = field(default_factory=PlannerSettings)
+    local_planner: LocalPlannerSettings = field(default_factory=LocalPlannerSettings)
+    controller: ControllerSettings = field(default_factory=ControllerSettings)
+    estimator: EstimatorSettings = field(default_factory=EstimatorSettings)
+    simulator: SimulatorSettings = field(default_factory=SimulatorSettings)
+    run: RunSettings = field(default_factory=RunSettings)
+    description: str = ""
+    source: Path | None = None
+
+    @property
+    def translational_dim(self) -> int:
+        """Number of translational degrees of freedom planned (2 granite, 3 ISS)."""
+        return 2 if self.mode == "granite" else 3
+
+    @property
+    def initial_mass_kg(self) -> float | None:
+        """The estimator's initial mass guess, if the scenario gives one [kg]."""
+        return self.estimator.initial_guess.get("m")
