@@ -1,0 +1,47 @@
+"""External forces on the robot: table friction (granite), drag and disturbances (ISS)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rattle6d.sim.settings import EnvironmentSettings
+
+#: Velocity below which Coulomb friction is smoothed (tanh-like) [m/s].
+COULOMB_SMOOTHING_MPS = 1e-3
+
+
+class Environment:
+    """Body wrench at CM0 from the environment, for one internal step."""
+
+    def __init__(self, settings: EnvironmentSettings, mode: str, rng: np.random.Generator):
+        self.settings = settings
+        self.mode = mode
+        self.rng = rng
+        self.nv = 6 if mode == "iss" else 3
+        self.disturbance = np.zeros(self.nv)
+        std = np.array([settings.disturbance_force_std_N] * 3
+                       + [settings.disturbance_torque_std_Nm] * 3)  # fmt: skip
+        self.disturbance_std = std if mode == "iss" else std[[0, 1, 5]]
+
+    def reset(self) -> None:
+        """Draw the disturbance from its stationary distribution."""
+        if np.any(self.disturbance_std > 0):
+            self.disturbance = self.rng.standard_normal(self.nv) * self.disturbance_std
+        else:
+            self.disturbance = np.zeros(self.nv)
+
+    def wrench(self, twist_body: np.ndarray, dt_s: float) -> np.ndarray:
+        """Friction/drag opposing the twist plus the Gauss-Markov disturbance."""
+        s = self.settings
+        n_lin = 3 if self.mode == "iss" else 2
+        lin = twist_body[:n_lin]
+        ang = twist_body[n_lin:]
+        speed = np.sqrt(lin @ lin + COULOMB_SMOOTHING_MPS**2)
+        force = -s.viscous_friction_Nspm * lin - s.coulomb_friction_N * lin / speed
+        torque = -s.angular_friction_Nmsprad * ang
+        if np.any(self.disturbance_std > 0):
+            decay = np.exp(-dt_s / s.disturbance_correlation_s)
+            self.disturbance = self.disturbance * decay + self.disturbance_std * np.sqrt(
+                1.0 - decay**2
+            ) * self.rng.standard_normal(self.nv)
+        return np.concatenate([force, torque]) + self.disturbance

@@ -1,0 +1,150 @@
+r"""Pinocchio multibody plant of the robot: root joint, arm held by a joint servo.
+
+The root is a free-flyer (ISS) or planar joint (granite); the arm joints are
+held at the grasp configuration by a stiff PD servo
+
+.. math:: \tau_j = -K_j (q_j - q_{grasp,j}) - D_j \dot q_j, \quad
+    K_j = \omega^2 \bar M_j,\ D_j = 2\zeta\omega \bar M_j,
+
+with :math:`\bar M_j = 1 / (M^{-1})_{jj}` the joint's effective inertia with a
+free base, so the arm is not perfectly rigid (the planner's single-body model
+is an approximation). With the servo "locked" the arm is merged into the root
+(``pin.buildReducedModel``), the exact composite body. Forward dynamics
+``pin.aba``; RK4 on the manifold (``pin.integrate``) at a fixed step.
+
+Conversions to rattle6d's state at CM0 (:mod:`rattle6d.dynamics.free_flyer`):
+the root link frame and CM0 are two frames of the same body, offset by
+``robot.placement_cm0_in_base``, so twists and accelerations map by its adjoint.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from rattle6d.model.robot import Robot
+
+
+def _embed6(mode: str, vec3: np.ndarray) -> np.ndarray:
+    return vec3 if mode == "iss" else np.array([vec3[0], vec3[1], 0, 0, 0, vec3[2]])
+
+
+def _restrict(mode: str, vec6: np.ndarray) -> np.ndarray:
+    return vec6 if mode == "iss" else vec6[[0, 1, 5]]
+
+
+class MultibodyPlant:
+    """Forward dynamics and integration of the full model.
+
+    Args:
+        robot: The robot (full model, grasp configuration, CM0 placement).
+        servo_frequency_hz: Servo bandwidth, or ``None`` to lock the arm.
+        damping_ratio: Servo damping ratio.
+    """
+
+    def __init__(self, robot: Robot, servo_frequency_hz: float | None, damping_ratio: float):
+        self.robot = robot
+        self.mode = robot.mode
+        self.locked = servo_frequency_hz is None
+        full = robot.full_model
+        if self.locked:
+            self.model = pin.buildReducedModel(full, list(robot.arm_joint_ids), robot.q_grasp)
+            self.q_ref = pin.neutral(self.model)
+        else:
+            self.model = full.copy()
+            self.q_ref = robot.q_grasp.copy()
+        self.model.gravity = pin.Motion.Zero()
+        self.data = self.model.createData()
+        self.nq_root = full.joints[1].nq
+        self.nv_root = full.joints[1].nv
+        self.nv_arm = self.model.nv - self.nv_root
+        self.placement = robot.placement_cm0_in_base
+        self.stiffness = np.zeros(self.nv_arm)
+        self.damping = np.zeros(self.nv_arm)
+        if not self.locked and self.nv_arm:
+            mass = pin.crba(self.model, self.data, self.q_ref)
+            mass = np.triu(mass) + np.triu(mass, 1).T
+            inv_diag = np.diag(np.linalg.inv(mass))[self.nv_root :]
+            eff = 1.0 / inv_diag
+            omega = 2 * np.pi * servo_frequency_hz
+            self.stiffness = omega**2 * eff
+            self.damping = 2 * damping_ratio * omega * eff
+        self._tau = np.zeros(self.model.nv)
+
+    # ---- dynamics -------------------------------------------------------------------
+    def root_force_from_cm0(self, wrench_cm0: np.ndarray) -> np.ndarray:
+        """Root generalized force of a body wrench given at CM0 in body axes."""
+        force = self.placement.act(pin.Force(_embed6(self.mode, wrench_cm0)))
+        return _restrict(self.mode, force.vector)
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray, root_force: np.ndarray) -> np.ndarray:
+        """``pin.aba`` with the root force and the arm servo torques."""
+        tau = self._tau
+        tau[: self.nv_root] = root_force
+        if self.nv_arm:
+            dq = q[self.nq_root :] - self.q_ref[self.nq_root :]
+            tau[self.nv_root :] = -self.stiffness * dq - self.damping * v[self.nv_root :]
+        return pin.aba(self.model, self.data, q, v, tau)
+
+    def step(self, q, v, root_force, dt_s: float):
+        """One RK4 step on the manifold with the root force held constant."""
+        model = self.model
+        a1 = self.acceleration(q, v, root_force)
+        v2 = v + 0.5 * dt_s * a1
+        a2 = self.acceleration(pin.integrate(model, q, 0.5 * dt_s * v), v2, root_force)
+        v3 = v + 0.5 * dt_s * a2
+        a3 = self.acceleration(pin.integrate(model, q, 0.5 * dt_s * v2), v3, root_force)
+        v4 = v + dt_s * a3
+        a4 = self.acceleration(pin.integrate(model, q, dt_s * v3), v4, root_force)
+        q_next = pin.integrate(model, q, dt_s / 6 * (v + 2 * v2 + 2 * v3 + v4))
+        v_next = v + dt_s / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        return q_next, v_next
+
+    # ---- CM0 state conversions -----------------------------------------------------------
+    def _root_pose(self, q: np.ndarray) -> pin.SE3:
+        if self.mode == "iss":
+            return pin.XYZQUATToSE3(q[:7])
+        c, s = q[2], q[3]
+        rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+        return pin.SE3(rot, np.array([q[0], q[1], 0.0]))
+
+    def cm0_state(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """rattle6d state of CM0 (``[p, q_xyzw, v, w]`` or ``[x, y, yaw, vx, vy, wz]``)."""
+        pose = self._root_pose(q) * self.placement
+        twist = self.placement.actInv(pin.Motion(_embed6(self.mode, v[: self.nv_root])))
+        if self.mode == "iss":
+            return np.concatenate([pin.SE3ToXYZQUAT(pose), twist.vector])
+        rot = pose.rotation
+        yaw = np.arctan2(rot[1, 0], rot[0, 0])
+        return np.array([pose.translation[0], pose.translation[1], yaw,
+                         twist.linear[0], twist.linear[1], twist.angular[2]])  # fmt: skip
+
+    def cm0_acceleration(self, a_root: np.ndarray) -> np.ndarray:
+        """Body spatial acceleration of CM0 from the root's (same rigid body)."""
+        acc = self.placement.actInv(pin.Motion(_embed6(self.mode, a_root[: self.nv_root])))
+        return _restrict(self.mode, acc.vector)
+
+    def from_cm0_state(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Full ``(q, v)`` with CM0 at state ``x``, arm at the grasp pose and at rest."""
+        x = np.asarray(x, dtype=float)
+        if self.mode == "iss":
+            xyzquat = x[:7].copy()
+            xyzquat[3:] /= np.linalg.norm(xyzquat[3:])
+            pose_cm0 = pin.XYZQUATToSE3(xyzquat)
+            twist_cm0 = x[7:13]
+        else:
+            c, s = np.cos(x[2]), np.sin(x[2])
+            rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+            pose_cm0 = pin.SE3(rot, np.array([x[0], x[1], 0.0]))
+            twist_cm0 = _embed6("granite", x[3:6])
+        root_pose = pose_cm0 * self.placement.inverse()
+        root_twist = _restrict(self.mode, self.placement.act(pin.Motion(twist_cm0)).vector)
+        q = self.q_ref.copy()
+        v = np.zeros(self.model.nv)
+        if self.mode == "iss":
+            q[:7] = pin.SE3ToXYZQUAT(root_pose)
+        else:
+            yaw = np.arctan2(root_pose.rotation[1, 0], root_pose.rotation[0, 0])
+            q[:4] = [root_pose.translation[0], root_pose.translation[1], np.cos(yaw), np.sin(yaw)]
+        v[: self.nv_root] = root_twist
+        return q, v
