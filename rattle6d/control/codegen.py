@@ -1,0 +1,70 @@
+"""Compile CasADi Functions to a shared library once, cached on disk.
+
+The C source is generated at build time; its hash (with the compiler flags and
+CasADi's version) names the library in the cache directory
+(``$RATTLE6D_CACHE_DIR`` or ``~/.cache/rattle6d``), so a machine compiles each
+distinct Function set once (~4 s) and every later build just loads it. Without
+``gcc`` the caller keeps the CasADi virtual-machine Functions.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+#: Flags: no -ffast-math, so NaN and inf propagate and are caught by the caller.
+CFLAGS = ("-O2", "-march=native", "-fPIC", "-shared")
+
+
+def cache_dir() -> Path:
+    """Directory holding compiled Function libraries."""
+    root = os.environ.get("RATTLE6D_CACHE_DIR")
+    base = Path(root) if root else Path.home() / ".cache" / "rattle6d"
+    return base / "codegen"
+
+
+def compiler_available() -> bool:
+    """Whether ``gcc`` is on the PATH."""
+    return shutil.which("gcc") is not None
+
+
+def compile_functions(name: str, functions: list[ca.Function]) -> dict[str, ca.Function]:
+    """Compiled (external) versions of ``functions``, keyed by Function name.
+
+    Args:
+        name: Prefix of the library file.
+        functions: CasADi Functions to generate together.
+
+    Returns:
+        ``{f.name(): external Function}``.
+
+    Raises:
+        RuntimeError: gcc failed (the caller falls back to the VM Functions).
+    """
+    gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    for f in functions:
+        gen.add(f)
+    source = gen.dump()
+    key = hashlib.sha256((source + " ".join(CFLAGS) + ca.__version__).encode()).hexdigest()[:16]
+    directory = cache_dir()
+    directory.mkdir(parents=True, exist_ok=True)
+    library = directory / f"{name}_{key}.so"
+    if not library.exists():
+        with tempfile.TemporaryDirectory(dir=directory) as tmp:
+            c_file = Path(tmp) / f"{name}.c"
+            c_file.write_text(source)
+            out = Path(tmp) / "lib.so"
+            run = subprocess.run(
+                ["gcc", *CFLAGS, str(c_file), "-o", str(out), "-lm"],
+                capture_output=True, text=True, check=False,
+            )  # fmt: skip
+            if run.returncode != 0:
+                raise RuntimeError(f"gcc failed on {name}: {run.stderr.strip()[:300]}")
+            os.replace(out, library)  # atomic: concurrent builders never see half a file
+    return {f.name(): ca.external(f.name(), str(library)) for f in functions}

@@ -1,0 +1,145 @@
+r"""Real-time-iteration NMPC: one Gauss-Newton linearisation and one dense QP per step.
+
+Each step (Diehl et al.'s RTI, on the tracking OCP of the paper's Sec. IV with
+gamma = 0):
+
+1. roll the warm-start inputs (the previous solution shifted) out from the measured
+   state with ``dynamics.step`` and evaluate the tangent Jacobians and tracking
+   residuals of all stages in ONE call of a Function built once
+   (``stage.mapaccum(N)`` + ``residual.map(N)``, optionally compiled C);
+2. condense into ``min 1/2 du' H du + g' du`` s.t. ``-u_max - u_bar <= du <= u_max -
+   u_bar`` (:mod:`rattle6d.control.condensing`);
+3. solve it with ProxQP's dense backend (box constraints, warm-started from the
+   shifted box duals, iteration cap) and apply ``u_bar_0 + du_0``.
+
+The parameters are an input of the Function (no rebuild when the estimate changes).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+from proxsuite import proxqp
+
+from rattle6d.control.condensing import condense
+from rattle6d.control.controller import Solution, TrackingController
+from rattle6d.control.result import ControlStatus
+from rattle6d.control.settings import NmpcSettings
+from rattle6d.control.tracking_model import TrackingModel
+from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
+
+_QP_STATUS = {
+    proxqp.QPSolverOutput.PROXQP_SOLVED: ControlStatus.SOLVED,
+    proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE: ControlStatus.INFEASIBLE,
+}
+
+
+class RtiController(TrackingController):
+    """Tracking NMPC by real-time iteration with a condensed ProxQP.
+
+    Attributes:
+        linearise: ``(x0, U, theta, dt, X_ref) -> (X, A, B, r, E)`` over the horizon.
+        qp: The ProxQP dense solver (one object for the controller's lifetime).
+    """
+
+    def __init__(
+        self,
+        dynamics: FreeFlyerDynamics,
+        settings: NmpcSettings | None = None,
+        model: TrackingModel | None = None,
+    ) -> None:
+        super().__init__(dynamics, settings, model)
+        d, n = dynamics, self.n
+        x0 = ca.MX.sym("x0", d.nx)
+        u = ca.MX.sym("U", d.nu, n)
+        theta = ca.MX.sym("theta", d.ntheta)
+        dt = ca.MX.sym("dt")
+        x_ref = ca.MX.sym("X_ref", d.nx, n + 1)
+        rollout = self.model.stage.mapaccum("rollout", n, [0], [0])
+        xs, a, b = rollout(x0, u, ca.repmat(theta, 1, n), ca.repmat(dt, 1, n))
+        r, e = self.model.residual.map(n)(xs, x_ref[:, 1:])
+        outs = [ca.densify(v) for v in (ca.horzcat(x0, xs), a, b, r, e)]
+        self.linearise = ca.Function("rti_linearise", [x0, u, theta, dt, x_ref], outs,
+                                     ["x0", "U", "theta", "dt", "X_ref"],
+                                     ["X", "A", "B", "r", "E"])  # fmt: skip
+        # Flat buffers bound once (C-contiguous 1-D: FunctionBuffer needs it).
+        self._in = [np.zeros(d.nx), np.zeros(n * d.nu), np.zeros(d.ntheta),
+                    np.array([self.settings.dt_s]), np.zeros((n + 1) * d.nx)]  # fmt: skip
+        self._out = [np.zeros((n + 1) * d.nx), np.zeros(n * d.ndx * d.ndx),
+                     np.zeros(n * d.ndx * d.nu), np.zeros(n * d.ndx),
+                     np.zeros(n * d.ndx * d.ndx)]  # fmt: skip
+        self._buffer, self._eval = self.linearise.buffer()
+        for i, arr in enumerate(self._in):
+            self._buffer.set_arg(i, memoryview(arr))
+        for i, arr in enumerate(self._out):
+            self._buffer.set_res(i, memoryview(arr))
+        self._q_sqrt = np.sqrt(self.q_stage)
+        self._r_tiled = np.tile(self.r_diag, n)
+        nz = n * d.nu
+        self.qp = proxqp.dense.QP(nz, 0, 0, True)
+        self.qp.settings.max_iter = self.settings.max_qp_iterations
+        self.qp.settings.max_iter_in = self.settings.max_qp_iterations
+        self.qp.settings.eps_abs = self.settings.qp_eps_abs
+        self.qp.settings.eps_rel = 0.0
+        self.qp.settings.verbose = False
+        self._qp_ready = False
+        self._z = np.zeros(nz)
+
+    def reset(self) -> None:
+        """Forget the warm start (inputs and QP duals) and the statistics."""
+        super().reset()
+        self._z = np.zeros(self.n * self.dynamics.nu) if hasattr(self, "_z") else None
+
+    def linearisation(self, x0, u_guess, x_ref, theta):
+        """Evaluate the horizon linearisation (numpy views of the bound buffers).
+
+        Returns:
+            ``(X (N+1, nx), A (N, ndx, ndx), B (N, ndx, nu), r (N, ndx), E (N, ndx, ndx))``
+            with ``r``, ``E`` for stages 1..N.
+        """
+        d, n = self.dynamics, self.n
+        self._in[0][:] = x0
+        self._in[1][:] = np.ravel(u_guess)
+        self._in[2][:] = theta
+        self._in[4][:] = np.ravel(x_ref)
+        self._eval()
+        xs, a, b, r, e = self._out
+        return (xs.reshape(n + 1, d.nx), a.reshape(n, d.ndx, d.ndx).transpose(0, 2, 1),
+                b.reshape(n, d.nu, d.ndx).transpose(0, 2, 1), r.reshape(n, d.ndx),
+                e.reshape(n, d.ndx, d.ndx).transpose(0, 2, 1))  # fmt: skip
+
+    def build_qp(self, x0, x_ref, u_ref, theta, u_guess):
+        """The condensed QP ``(H, g, lb, ub)`` around the rollout of ``u_guess``."""
+        xs, a, b, r, e = self.linearisation(x0, u_guess, x_ref, theta)
+        h, g = condense(a, b, e, r, self._q_sqrt, self._r_tiled, np.ravel(u_guess - u_ref))
+        lb = np.ravel(-self.u_max - u_guess)
+        ub = np.ravel(self.u_max - u_guess)
+        return xs, h, g, lb, ub
+
+    def _solve(self, x0, x_ref, u_ref, theta, u_guess) -> Solution:
+        xs, h, g, lb, ub = self.build_qp(x0, x_ref, u_ref, theta, u_guess)
+        if not (np.isfinite(h).all() and np.isfinite(g).all()):
+            self._z[:] = 0.0
+            return Solution(ControlStatus.NON_FINITE_OUTPUT, None, None, 0)
+        qp = self.qp
+        if not self._qp_ready:
+            qp.settings.initial_guess = proxqp.InitialGuess.NO_INITIAL_GUESS
+            qp.init(h, g, None, None, None, None, None, l_box=lb, u_box=ub)
+            self._qp_ready = True
+        else:
+            qp.update(H=h, g=g, l_box=lb, u_box=ub, update_preconditioner=False)
+            qp.settings.initial_guess = proxqp.InitialGuess.WARM_START
+            qp.results.x[:] = 0.0  # the shifted solution is already in u_guess
+            nu = self.dynamics.nu
+            qp.results.z[:] = np.concatenate([self._z[nu:], self._z[-nu:]])
+        qp.solve()
+        info = qp.results.info
+        status = _QP_STATUS.get(info.status, ControlStatus.SOLVER_FAILED)
+        iterations = int(info.iter)
+        if status is not ControlStatus.SOLVED:
+            self._z[:] = 0.0
+            return Solution(status, None, None, iterations)
+        du = np.array(qp.results.x)
+        self._z[:] = qp.results.z
+        u_seq = u_guess + du.reshape(self.n, self.dynamics.nu)
+        return Solution(ControlStatus.SOLVED, u_seq, xs.copy(), iterations)

@@ -1,0 +1,58 @@
+"""Closed-loop plant for the controller tests: Pinocchio forward dynamics (pin.aba).
+
+The truth simulator of issue #4 (rattle6d/sim) had not landed when these tests were
+written, so the plant integrates ``pin.aba`` of the one-body composite model (arm
+locked, payload attached: :func:`rattle6d.model.robot.rigid_body_model`) with
+semi-implicit Euler sub-steps on the manifold (``pin.integrate``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from rattle6d.dynamics.state import state_from_pin, state_to_pin
+from rattle6d.model.parameters import InertialParameters
+from rattle6d.model.robot import rigid_body_model
+
+
+class AbaPlant:
+    """Zero-order-hold plant: body wrench held over ``dt_s``, ``substeps`` Euler steps."""
+
+    def __init__(self, mode: str, parameters: InertialParameters, substeps: int = 20):
+        self.mode = mode
+        self.model = rigid_body_model(mode, parameters)
+        self.data = self.model.createData()
+        self.substeps = substeps
+
+    def step(self, x: np.ndarray, u_body: np.ndarray, dt_s: float) -> np.ndarray:
+        q, v = state_to_pin(self.mode, x)
+        h = dt_s / self.substeps
+        for _ in range(self.substeps):
+            a = pin.aba(self.model, self.data, q, v, np.asarray(u_body, dtype=float))
+            v = v + h * a
+            q = pin.integrate(self.model, q, h * v)
+        return state_from_pin(self.mode, q, v)
+
+
+def rest_to_rest_reference(dynamics, theta, x_start, u_peak, dt_s, n_move, n_total):
+    """Reference (x_ref (n_total+1, nx), u_ref (n_total, nu)) rolled out on the model.
+
+    Accelerate with ``u_peak`` (body frame) for the first quarter of ``n_move``
+    stages, coast, brake with ``-u_peak`` over the last quarter, then zero input up
+    to ``n_total``: dynamically consistent everywhere (body-frame forces during a
+    rotation leave a residual drift, which the reference then carries on).
+    """
+    n4 = n_move // 4
+    u = np.zeros((n_total, dynamics.nu))
+    u[:n4] = u_peak
+    u[n_move - n4 : n_move] = -np.asarray(u_peak)
+    xs = [np.asarray(x_start, dtype=float)]
+    for k in range(n_total):
+        xs.append(dynamics.step_numeric(xs[-1], u[k], theta, dt_s))
+    return np.array(xs), u
+
+
+def window(x_ref_full, u_ref_full, k, n):
+    """Reference window of ``n`` stages starting at index ``k``."""
+    return x_ref_full[k : k + n + 1], u_ref_full[k : k + n]
