@@ -39,7 +39,7 @@ from rattle6d.estimation.coordinates import ParameterCoordinates
 from rattle6d.estimation.settings import DEFAULT_ESTIMATED, EkfSettings, resolved_std
 from rattle6d.estimation.twist_model import TwistModel
 from rattle6d.exceptions import EstimationError
-from rattle6d.model.parameters import InertialParameters
+from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF, InertialParameters
 from rattle6d.model.spec import Mode
 
 #: Smallest eigenvalue kept when a covariance is repaired (relative to the largest).
@@ -102,10 +102,7 @@ class Estimate:
 
     def as_dict(self) -> dict[str, tuple[float, float]]:
         """``{name: (value, std)}`` of the estimated parameters."""
-        names_all = ("m", "cx", "cy", "Izz") if len(self.named) == 4 else None
-        from rattle6d.model.parameters import NAMES_6DOF
-
-        names_all = names_all or NAMES_6DOF
+        names_all = NAMES_3DOF if len(self.named) == 4 else NAMES_6DOF
         idx = {n: i for i, n in enumerate(names_all)}
         return {n: (float(self.named[idx[n]]), float(self.named_std[idx[n]])) for n in self.names}
 
@@ -175,7 +172,8 @@ class ParameterEkf:
         self.counters = EkfCounters()
         self._u_lag = np.zeros(self.nv)
         self._rejections = 0
-        self.last_report = UpdateReport("missing", np.full(self.nv, np.nan), float("nan"), self.gate)
+        nan = np.full(self.nv, np.nan)
+        self.last_report = UpdateReport("missing", nan, float("nan"), self.gate)
 
     @property
     def eta(self) -> np.ndarray:

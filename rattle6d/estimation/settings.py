@@ -80,8 +80,10 @@ class EkfSettings:
 
 
 def default_prior_std(prior: InertialParameters, names: tuple[str, ...]) -> dict[str, float]:
-    """Prior std defaults: 30 % of m and of the principal moments, 5 cm on the CoM,
-    10 % of the largest moment on the products of inertia.
+    """Default prior std per named parameter.
+
+    30 % of m and of each principal moment, 5 cm on the CoM offsets, 10 % of the
+    largest moment on the products of inertia.
     """
     named = dict(zip(NAMES_6DOF, prior.named(), strict=True))
     i_max = max(named["Ixx"], named["Iyy"], named["Izz"])
