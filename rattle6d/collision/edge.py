@@ -1,11 +1,19 @@
 r"""Edge checking: validity along a motion at a resolution tied to speed and robot size.
 
-A motion whose speed never exceeds ``v`` is checked at instants ``h`` apart with
-``v h <= step``. Every point of the motion lies within ``step / 2`` of one of
-the checked positions (it is at most ``v t`` from the previous one and
-``v (h - t)`` from the next), so checking a robot volume grown by
-``step / 2`` (:func:`sweep_margin_m`) at those positions covers the swept
-volume: no motion can tunnel through a wall, however thin.
+A motion with acceleration norm at most ``a`` is checked at instants ``h``
+apart. Over the interval after (or before) a checked state of speed ``v`` the
+speed stays below ``v + a h``, so each point of the interval within ``h / 2`` of
+that state lies within
+
+.. math:: r(v) = \tfrac{h}{2} (v + a h)
+
+of it. Every point of an interval is within ``h / 2`` in time of one of its two
+end states, so requiring the robot volume to be free by more than ``r(v)`` at
+every checked state (:func:`sweep_margin_m`) proves the whole motion free: no
+motion can tunnel through a wall, however thin. The margin grows with the
+speed; the period is chosen so that the travel between checks at the speed
+limit, ``(v_max + a h) h``, is at most a resolution itself bounded by
+half the robot's smallest half extent (:func:`max_step_m`).
 """
 
 from __future__ import annotations
@@ -18,44 +26,44 @@ from rattle6d.collision.world import CollisionWorld
 
 
 def max_step_m(volume: RobotVolume, edge_resolution_m: float) -> float:
-    """Largest travel between two checked states [m].
-
-    At most ``edge_resolution_m`` and at most a quarter of the robot volume's
-    smallest half extent, so it scales down with the robot.
-    """
-    return min(edge_resolution_m, 0.25 * min(volume.half_extent_m))
+    """Largest travel between two checked states [m]: the resolution, tied to robot size."""
+    return min(edge_resolution_m, 0.5 * min(volume.half_extent_m))
 
 
-def sweep_margin_m(step_m: float) -> float:
-    """Growth of the robot volume that makes checks every ``step_m`` of travel continuous [m]."""
-    return 0.5 * step_m
+def check_period_s(step_m: float, max_speed_mps: float, max_accel_mps2: float) -> float:
+    """Period ``h`` with ``(v_max + a h) h = step_m`` [s]."""
+    v, a = max_speed_mps, max_accel_mps2
+    if a <= 0.0:
+        return step_m / v
+    return (-v + math.sqrt(v * v + 4.0 * a * step_m)) / (2.0 * a)
 
 
-def check_period_s(step_m: float, max_speed_mps: float) -> float:
-    """Time between checks so that at most ``step_m`` is travelled at ``max_speed_mps`` [s]."""
-    return step_m / max_speed_mps
+def sweep_margin_m(speed_mps: float, max_accel_mps2: float, period_s: float) -> float:
+    """Clearance a checked state of speed ``speed_mps`` needs to cover its half intervals [m]."""
+    return 0.5 * period_s * (speed_mps + max_accel_mps2 * period_s)
 
 
-def is_motion_free(world: CollisionWorld, position_at: Callable[[float], Sequence[float]],
-                   duration_s: float, max_speed_mps: float, step_m: float) -> bool:
-    """Check a motion at a period that bounds the travel between checks by ``step_m``.
-
-    ``world``'s volume must include :func:`sweep_margin_m` of ``step_m`` for the
-    check to cover the continuous motion; ``max_speed_mps`` must bound the speed.
+def is_motion_free(world: CollisionWorld,
+                   state_at: Callable[[float], tuple[Sequence[float], float]],
+                   duration_s: float, period_s: float, max_accel_mps2: float) -> bool:
+    """Exact (uncached) check of a motion at a period of at most ``period_s``.
 
     Args:
         world: Collision world.
-        position_at: CM0 position at time ``t`` in ``[0, duration_s]``.
+        state_at: ``t -> (CM0 position (x, y, z), speed)`` for ``t`` in ``[0, duration_s]``.
         duration_s: Duration of the motion [s].
-        max_speed_mps: Speed bound of the motion [m/s].
-        step_m: Travel allowed between two checks [m].
+        period_s: Largest time between checks [s].
+        max_accel_mps2: Bound on the acceleration norm along the motion [m/s^2].
 
     Returns:
-        Whether every checked position is free (exact, uncached test).
+        Whether every checked state is free by its sweep margin (then the whole
+        motion is free).
     """
-    n = max(1, math.ceil(duration_s / check_period_s(step_m, max_speed_mps) - 1e-9))
+    n = max(1, math.ceil(duration_s / period_s - 1e-9))
+    h = duration_s / n
     for k in range(n + 1):
-        x, y, z = (float(v) for v in position_at(duration_s * k / n))
-        if not (world.in_center_region(x, y, z) and world.distance_m(x, y, z) > 0.0):
+        (x, y, z), speed = state_at(duration_s * k / n)
+        margin = sweep_margin_m(speed, max_accel_mps2, h)
+        if not (world.in_center_region(x, y, z) and world.distance_m(x, y, z) > margin):
             return False
     return True

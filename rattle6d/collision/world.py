@@ -8,10 +8,11 @@ signed-distance query against one broadphase manager answers all three tests.
 
 Queries:
 
-* :meth:`CollisionWorld.is_free` - the planner's validity test, with a cache
-  of free balls: the signed distance ``d`` at a point is 1-Lipschitz in the
-  translation, so every position within ``d`` of a checked free point is free
-  (the cache only ever answers "free" where the exact test would).
+* :meth:`CollisionWorld.is_free` - the planner's validity test (free by more
+  than a margin), with a cache of free balls: the signed distance ``d`` at a
+  point is 1-Lipschitz in the translation, so every position within
+  ``d - margin`` of a checked point is free by more than ``margin`` (the cache
+  only ever answers "free" where the exact test would).
 * :meth:`CollisionWorld.distance_m` - signed distance of the planning volume.
 * :meth:`CollisionWorld.clearance` - signed distance and nearest points, of the
   planning volume or of the exact parts at a given attitude (local planner
@@ -20,6 +21,7 @@ Queries:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -32,7 +34,8 @@ from rattle6d.collision.shapes import box_object, obstacle_object
 from rattle6d.scenario.world import AlignedBox, Obstacle, World
 
 _FAR_M = 1e6
-_N_BALLS = 4
+_N_BALLS = 3
+_CELL_M = 0.02
 
 
 @dataclass(frozen=True)
@@ -88,6 +91,8 @@ class CollisionWorld:
         self._hi = tuple(b + 1e-9 for b in center_region.max_m)
         self._off = volume.offset_world_m
         self._balls: list[tuple[float, float, float, float]] = []
+        self._cells: dict[tuple[int, int, int], tuple[float, float, float, float]] = {}
+        self._inv_cell = 1.0 / _CELL_M
         self.distance_queries = 0
 
     # -- construction ---------------------------------------------------------------------
@@ -125,28 +130,50 @@ class CollisionWorld:
         self._manager.distance(self._robot, cb)
         return min(float(cb.data.result.min_distance), _FAR_M)
 
-    def is_free(self, x: float, y: float, z: float = 0.0) -> bool:
-        """Whether the planning volume with CM0 at ``(x, y, z)`` is free (cached, exact)."""
-        if not self.in_center_region(x, y, z):
+    def is_free(self, x: float, y: float, z: float = 0.0, margin_m: float = 0.0) -> bool:
+        """Whether the planning volume with CM0 at ``(x, y, z)`` is free by more than ``margin_m``.
+
+        Cached but exact: a ball of radius ``D`` around a checked point whose
+        signed distance was ``D`` is free, so ``|p - c| + margin_m < D`` proves
+        ``distance(p) > margin_m`` without a Coal query. Balls are kept for the
+        last few queries and per cell of a hash grid.
+        """
+        lo, hi = self._lo, self._hi
+        if not (lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1] and lo[2] <= z <= hi[2]):
             return False
-        for bx, by, bz, r2 in self._balls:
-            dx, dy, dz = x - bx, y - by, z - bz
-            if dx * dx + dy * dy + dz * dz < r2:
-                return True
+        for bx, by, bz, big_d in self._balls:
+            r = big_d - margin_m
+            if r > 0.0:
+                dx, dy, dz = x - bx, y - by, z - bz
+                if dx * dx + dy * dy + dz * dz < r * r:
+                    return True
+        inv = self._inv_cell
+        key = (math.floor(x * inv), math.floor(y * inv), math.floor(z * inv))
+        ball = self._cells.get(key)
+        if ball is not None:
+            bx, by, bz, big_d = ball
+            r = big_d - margin_m
+            if r > 0.0:
+                dx, dy, dz = x - bx, y - by, z - bz
+                if dx * dx + dy * dy + dz * dz < r * r:
+                    return True
         d = self.distance_m(x, y, z)
-        if d <= 0.0:
+        if d <= margin_m:
             return False
-        r = d - 1e-6
-        if r > 0.0:
-            balls = self._balls
-            balls.insert(0, (x, y, z, r * r))
-            if len(balls) > _N_BALLS:
-                balls.pop()
+        ball = (x, y, z, d - 1e-6)
+        balls = self._balls
+        balls.insert(0, ball)
+        if len(balls) > _N_BALLS:
+            balls.pop()
+        old = self._cells.get(key)
+        if old is None or old[3] < ball[3]:
+            self._cells[key] = ball
         return True
 
     def clear_cache(self) -> None:
         """Forget the cached free balls."""
         self._balls.clear()
+        self._cells.clear()
 
     def clearance(self, position_m: Sequence[float],
                   rotation_world_body: np.ndarray | None = None) -> Clearance:
@@ -201,7 +228,8 @@ class CollisionWorld:
                 f"{type(self.volume.shape).__name__} ({self.volume.policy}))")
 
 
-def position_is_free_exact(world: CollisionWorld, position_m: Sequence[float]) -> bool:
-    """Uncached validity test (for re-validation and tests)."""
+def position_is_free_exact(world: CollisionWorld, position_m: Sequence[float],
+                           margin_m: float = 0.0) -> bool:
+    """Uncached validity test (for re-validation and tests): free by more than ``margin_m``."""
     x, y, z = (float(v) for v in position_m)
-    return world.in_center_region(x, y, z) and world.distance_m(x, y, z) > 0.0
+    return world.in_center_region(x, y, z) and world.distance_m(x, y, z) > margin_m

@@ -84,8 +84,9 @@ class PlannerSettings:
         waypoint_period_s: Spacing of the resampled waypoints [s] (authors: 2 s).
         seed: Seed of OMPL's random generator (> 0).
         control_duration_s: Min and max duration of one constant-force edge [s].
-        edge_resolution_m: Max travel between two checked states along an edge [m];
-            the propagation step is ``edge_resolution_m / velocity limit``.
+        edge_resolution_m: Max travel between two checked states along an edge at
+            the speed limit [m] (capped at half the robot's smallest half
+            extent); it sets the propagation step.
         inflation_margin_m: Safety margin added around the robot volume [m].
         force_fraction: Fraction of the actuator authority the plan may use (0, 1].
         attitude_policy: ``fixed``: the robot keeps the start attitude, checked as
@@ -103,7 +104,7 @@ class PlannerSettings:
     waypoint_period_s: float = 2.0
     seed: int = 1
     control_duration_s: tuple[float, float] = (1.0, 6.0)
-    edge_resolution_m: float = 0.02
+    edge_resolution_m: float = 0.08
     inflation_margin_m: float = 0.02
     force_fraction: float = 1.0
     attitude_policy: AttitudePolicy = "fixed"

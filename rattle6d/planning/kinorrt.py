@@ -1,0 +1,427 @@
+r"""Kinodynamic global planner on OMPL's control layer (RRT; KPIECE1 and EST for comparison).
+
+The planner works on the translational double integrator of CM0: state
+``[p, v]`` (4-D on the granite table, 6-D on the ISS), control = a world-frame
+force ``F`` held for a whole edge, propagated in closed form
+(:func:`~rattle6d.planning.global_plan.propagate`).
+
+Force bound. The actuators bound the force per *body* axis. The global plan
+fixes no attitude (the local planner rotates the robot to excite it), so the
+planner uses a world-axis bound that is feasible at every attitude: each world
+component is bounded by ``min_i F_i / sqrt(d)`` (``d`` = 2 or 3), whose box
+lies inside the ball of radius ``min_i F_i``, itself inside the body box
+whatever the rotation. It is further capped by the flight mode's acceleration
+(``m a_max / sqrt(d)``) and scaled by ``planner.force_fraction``.
+
+Validity. A state is valid when ``|v| <= v_max`` and the robot volume (see
+:mod:`rattle6d.collision.robot_volume`), grown by the inflation margin, is
+free by more than the speed-dependent sweep margin of
+:mod:`rattle6d.collision.edge`. OMPL checks every propagation step, so the
+check covers the continuous motion between steps: no thin wall can be
+tunnelled. Velocities are stored multiplied by ``planner.velocity_weight_s``
+so that OMPL's Euclidean metric weighs them against positions.
+
+Determinism: OMPL's seed is set before each solve (the planner and its
+samplers are created after it), and RRT stops at its first exact solution, so
+a given seed gives the same plan as long as the time limit is not hit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+from ompl import base as ob
+from ompl import control as oc
+from ompl import util as ou
+
+from rattle6d.collision.edge import (
+    check_period_s,
+    is_motion_free,
+    max_step_m,
+    sweep_margin_m,
+)
+from rattle6d.collision.robot_volume import CollisionPartLike, robot_volume
+from rattle6d.collision.world import CollisionWorld, position_is_free_exact
+from rattle6d.exceptions import PlanningError
+from rattle6d.planning.connectivity import provably_disconnected
+from rattle6d.planning.global_plan import GlobalPlan, PlanStatus, propagate, resample
+from rattle6d.scenario.scenario import Goal
+from rattle6d.scenario.settings import Limits, PlannerSettings
+from rattle6d.scenario.world import AlignedBox, Obstacle, World
+
+ou.setLogLevel(ou.LogLevel.LOG_WARN)
+
+_PLANNERS = {"rrt": oc.RRT, "kpiece": oc.KPIECE1, "est": oc.EST}
+
+
+@dataclass(frozen=True)
+class TranslationalBounds:
+    """Bounds of the translational double integrator the planner uses.
+
+    Attributes:
+        dim: 2 (granite) or 3 (ISS).
+        mass_kg: Mass used for the plan [kg] (the current estimate).
+        force_bound_N: Bound on each world-axis force component [N].
+        max_speed_mps: Speed limit (norm) [m/s].
+    """
+
+    dim: int
+    mass_kg: float
+    force_bound_N: float
+    max_speed_mps: float
+
+    @property
+    def accel_bound_mps2(self) -> float:
+        """Bound on each world-axis acceleration component [m/s^2]."""
+        return self.force_bound_N / self.mass_kg
+
+
+def translational_bounds(limits: Limits, dim: int, mass_kg: float,
+                         force_fraction: float = 1.0) -> TranslationalBounds:
+    """Attitude-independent world-axis force bound (see the module docstring).
+
+    Args:
+        limits: Actuator and flight-mode limits.
+        dim: 2 or 3.
+        mass_kg: Mass estimate [kg].
+        force_fraction: Fraction of the authority to use.
+
+    Returns:
+        The bounds.
+    """
+    if not mass_kg > 0.0:
+        raise PlanningError(f"the mass estimate must be > 0 kg, got {mass_kg!r}")
+    root = math.sqrt(dim)
+    force = force_fraction * min(limits.force_body_N[:dim]) / root
+    force = min(force, force_fraction * mass_kg * limits.accel_mps2 / root)
+    return TranslationalBounds(dim, float(mass_kg), force, limits.velocity_mps)
+
+
+class KinoPlanner:
+    """Global planner for one world, robot volume, mass and settings.
+
+    Args:
+        world: Scenario world.
+        parts: Robot collision parts (body frame, CM0).
+        mode: ``granite`` or ``iss``.
+        limits: Actuator limits.
+        settings: Planner settings.
+        mass_kg: Mass estimate [kg].
+        rotation_world_body: Attitude held by the ``fixed`` policy (default identity).
+        z_plane_m: Height of CM0 in granite mode [m].
+    """
+
+    def __init__(self, world: World, parts: Sequence[CollisionPartLike], mode: str,
+                 limits: Limits, settings: PlannerSettings, mass_kg: float,
+                 rotation_world_body: np.ndarray | None = None, z_plane_m: float = 0.0) -> None:
+        self.mode = mode
+        self.dim = 2 if mode == "granite" else 3
+        self.parts = tuple(parts)
+        self.limits = limits
+        self.settings = settings
+        self.rotation_world_body = None if rotation_world_body is None else \
+            np.asarray(rotation_world_body, dtype=float)
+        self.z_plane_m = float(z_plane_m)
+        self.bounds = translational_bounds(limits, self.dim, mass_kg, settings.force_fraction)
+        self.region = self._center_region(world, settings)
+
+        def volume(margin: float):
+            return robot_volume(self.parts, mode, settings.attitude_policy, margin,  # type: ignore[arg-type]
+                                self.rotation_world_body)
+
+        #: World of the planner: the robot volume grown by the inflation margin.
+        self.collision = CollisionWorld(world, volume(settings.inflation_margin_m), self.region,
+                                        self.parts)
+        self.step_m = max_step_m(self.collision.volume, settings.edge_resolution_m)
+        #: Bound on the acceleration norm [m/s^2].
+        self.accel_norm_mps2 = self.bounds.accel_bound_mps2 * math.sqrt(self.dim)
+        self.step_s = check_period_s(self.step_m, self.bounds.max_speed_mps,
+                                     self.accel_norm_mps2)
+        #: Bare robot volume (clearance reports).
+        self.bare = self.collision.with_volume(volume(0.0))
+
+    # -- setup -------------------------------------------------------------------------
+    def _center_region(self, world: World, s: PlannerSettings) -> AlignedBox:
+        if s.bounds_min_m is not None and s.bounds_max_m is not None:
+            lo, hi = list(s.bounds_min_m), list(s.bounds_max_m)
+        else:
+            b = world.keep_in_bounds()
+            lo, hi = list(b.min_m), list(b.max_m)
+        if self.dim == 2:
+            lo[2] = hi[2] = self.z_plane_m
+        return AlignedBox(tuple(lo), tuple(hi))  # type: ignore[arg-type]
+
+    def with_changes(self, *, extra_obstacles: Sequence[Obstacle] = (),
+                     mass_kg: float | None = None,
+                     settings: PlannerSettings | None = None) -> KinoPlanner:
+        """A planner for an updated world (new obstacles), mass estimate or settings."""
+        world = self.collision.world
+        if extra_obstacles:
+            world = replace(world, obstacles=world.obstacles + tuple(extra_obstacles))
+        return KinoPlanner(world, self.parts, self.mode, self.limits,
+                           settings or self.settings,
+                           self.bounds.mass_kg if mass_kg is None else mass_kg,
+                           self.rotation_world_body, self.z_plane_m)
+
+    def state_error(self, position_m: Sequence[float], velocity_mps: Sequence[float]) -> str | None:
+        """Why a state is not valid for this planner, or ``None``."""
+        p = self._xyz(position_m)
+        speed = math.sqrt(sum(float(v) ** 2 for v in velocity_mps[: self.dim]))
+        if speed > self.bounds.max_speed_mps + 1e-12:
+            return f"speed {speed:.4g} m/s exceeds the limit {self.bounds.max_speed_mps:g} m/s"
+        if not self.collision.in_center_region(*p):
+            return "CM0 is outside the planner bounds"
+        d = self.collision.distance_m(*p)
+        margin = sweep_margin_m(speed, self.accel_norm_mps2, self.step_s)
+        if d <= margin:
+            return (f"the robot volume (with its {self.settings.inflation_margin_m:g} m margin) "
+                    f"is not free there (signed distance {d:.3f} m, needs > {margin:.3f} m)")
+        return None
+
+    def _xyz(self, p: Sequence[float]) -> tuple[float, float, float]:
+        return (float(p[0]), float(p[1]), self.z_plane_m if self.dim == 2 else float(p[2]))
+
+    # -- solve -------------------------------------------------------------------------
+    def solve(self, start_position_m: Sequence[float], start_velocity_mps: Sequence[float],
+              goal: Goal, *, seed: int | None = None, planner: str | None = None,
+              time_limit_s: float | None = None) -> GlobalPlan:
+        """Plan from a state to a goal region.
+
+        Args:
+            start_position_m: CM0 position [m] (2 or 3 components used).
+            start_velocity_mps: CM0 velocity [m/s].
+            goal: Goal region (velocity tolerance from the settings).
+            seed: OMPL seed (default: settings).
+            planner: ``rrt``, ``kpiece`` or ``est`` (default: settings).
+            time_limit_s: Solve budget [s] (default: settings).
+
+        Returns:
+            The plan; failures are a status with a message, never an exception.
+        """
+        s = self.settings
+        seed = s.seed if seed is None else int(seed)
+        name = s.planner if planner is None else planner
+        limit = s.time_limit_s if time_limit_s is None else float(time_limit_s)
+        if name not in _PLANNERS:
+            raise PlanningError(f"planner must be one of {', '.join(_PLANNERS)}, got {name!r}")
+        if seed < 1:
+            raise PlanningError(f"seed must be >= 1 (OMPL ignores 0), got {seed}")
+        d = self.dim
+        b = self.bounds
+        base = dict(planner=name, seed=seed, mass_kg=b.mass_kg, force_bound_N=b.force_bound_N,
+                    waypoint_period_s=s.waypoint_period_s)
+        p0 = [float(x) for x in start_position_m[:d]]
+        v0 = [float(x) for x in start_velocity_mps[:d]]
+        g0 = [float(x) for x in goal.position_m[:d]]
+        why = self.state_error([*p0, self.z_plane_m], v0)
+        if why is not None:
+            return GlobalPlan(PlanStatus.INVALID_START, f"start state refused: {why}",
+                              solve_time_s=0.0, **base)
+        why = self.state_error([*g0, self.z_plane_m], [0.0] * d)
+        if why is not None:
+            return GlobalPlan(PlanStatus.INVALID_GOAL, f"goal refused: {why}", solve_time_s=0.0,
+                              **base)
+
+        ss, _space, counters = self._setup(p0, v0, g0, goal, name, seed)
+        t0 = time.perf_counter()
+        ss.solve(limit)
+        solve_time = time.perf_counter() - t0
+        extras = {"validity_checks": counters[0],
+                  "distance_queries": self.collision.distance_queries,
+                  "step_s": self.step_s, "step_m": self.step_m}
+        if not ss.haveExactSolutionPath():
+            if provably_disconnected(self.collision, [*p0, self.z_plane_m],
+                                     [*g0, self.z_plane_m], d, cell_m=0.05 if d == 2 else 0.1):
+                msg = "no path: the start is cut off from the goal (no free corridor joins them)"
+            else:
+                msg = f"no path found within the time limit of {limit:g} s"
+            return GlobalPlan(PlanStatus.TIMEOUT, msg, solve_time_s=solve_time, extras=extras,
+                              **base)
+        path = ss.getSolutionPath()
+        w = s.velocity_weight_s
+        states = np.array([[st[i] for i in range(d)] + [st[d + i] / w for i in range(d)]
+                           for st in path.getStates()])
+        controls = np.array([[c[i] for i in range(d)] for c in path.getControls()])
+        durations = np.asarray(path.getControlDurations(), dtype=float)
+        plan = GlobalPlan(PlanStatus.SOLVED, "solved", solve_time_s=solve_time, states=states,
+                          controls_N=controls, durations_s=durations, extras=extras, **base)
+        return self._finish(plan, goal)
+
+    def _setup(self, p0, v0, g0, goal: Goal, name: str, seed: int):
+        d, s, b = self.dim, self.settings, self.bounds
+        w = s.velocity_weight_s
+        iw = 1.0 / w
+        inv_m = 1.0 / b.mass_kg
+        vmax2 = b.max_speed_mps ** 2
+        world = self.collision
+        world.clear_cache()
+        world.distance_queries = 0
+        z0 = self.z_plane_m
+        counters = [0]
+        is_free = world.is_free
+        # Sweep margin r(v) = h/2 (v + a h) = c0 + c1 v (rattle6d.collision.edge).
+        c1 = 0.5 * self.step_s
+        c0 = 0.5 * self.accel_norm_mps2 * self.step_s ** 2
+
+        level = ou.getLogLevel()
+        ou.setLogLevel(ou.LogLevel.LOG_NONE)
+        ou.RNG.setSeed(seed)
+        ou.setLogLevel(level)
+
+        space = ob.RealVectorStateSpace(2 * d)
+        sb = ob.RealVectorBounds(2 * d)
+        lo = list(self.region.min_m[:d]) + [-b.max_speed_mps * w] * d
+        hi = list(self.region.max_m[:d]) + [b.max_speed_mps * w] * d
+        sb.low = lo
+        sb.high = hi
+        space.setBounds(sb)
+        cspace = oc.RealVectorControlSpace(space, d)
+        cb = ob.RealVectorBounds(d)
+        cb.setLow(-b.force_bound_N)
+        cb.setHigh(b.force_bound_N)
+        cspace.setBounds(cb)
+        ss = oc.SimpleSetup(cspace)
+
+        if d == 2:
+            def valid(st) -> bool:
+                counters[0] += 1
+                vx = st[2] * iw
+                vy = st[3] * iw
+                v2 = vx * vx + vy * vy
+                if v2 > vmax2:
+                    return False
+                return is_free(st[0], st[1], z0, c0 + c1 * math.sqrt(v2))
+
+            def prop(st, c, t, r) -> None:
+                ax = c[0] * inv_m
+                ay = c[1] * inv_m
+                vx = st[2] * iw
+                vy = st[3] * iw
+                h = 0.5 * t * t
+                r[0] = st[0] + vx * t + ax * h
+                r[1] = st[1] + vy * t + ay * h
+                r[2] = (vx + ax * t) * w
+                r[3] = (vy + ay * t) * w
+        else:
+            def valid(st) -> bool:
+                counters[0] += 1
+                vx = st[3] * iw
+                vy = st[4] * iw
+                vz = st[5] * iw
+                v2 = vx * vx + vy * vy + vz * vz
+                if v2 > vmax2:
+                    return False
+                return is_free(st[0], st[1], st[2], c0 + c1 * math.sqrt(v2))
+
+            def prop(st, c, t, r) -> None:
+                ax = c[0] * inv_m
+                ay = c[1] * inv_m
+                az = c[2] * inv_m
+                vx = st[3] * iw
+                vy = st[4] * iw
+                vz = st[5] * iw
+                h = 0.5 * t * t
+                r[0] = st[0] + vx * t + ax * h
+                r[1] = st[1] + vy * t + ay * h
+                r[2] = st[2] + vz * t + az * h
+                r[3] = (vx + ax * t) * w
+                r[4] = (vy + ay * t) * w
+                r[5] = (vz + az * t) * w
+
+        ss.setStateValidityChecker(valid)
+        ss.setStatePropagator(prop)
+        si = ss.getSpaceInformation()
+        si.setPropagationStepSize(self.step_s)
+        lo_steps = max(1, math.ceil(s.control_duration_s[0] / self.step_s - 1e-9))
+        hi_steps = max(lo_steps, math.floor(s.control_duration_s[1] / self.step_s + 1e-9))
+        si.setMinMaxControlDuration(lo_steps, hi_steps)
+
+        start = space.allocState()
+        for i in range(d):
+            start[i] = p0[i]
+            start[d + i] = v0[i] * w
+        ss.setStartState(start)
+        goal_region = _GoalRegion(si, d, g0, goal.tolerance_m, s.goal_velocity_tolerance_mps, w)
+        ss.setGoal(goal_region)
+        if name != "rrt":
+            cells = [0.05 if d == 2 else 0.1] * d
+            space.registerDefaultProjection(
+                ob.RealVectorOrthogonalProjectionEvaluator(space, cells, list(range(d))))
+        ss.setPlanner(_PLANNERS[name](si))
+        # Keep Python objects alive as long as the setup.
+        ss._rattle_refs = (valid, prop, goal_region, start, space, cspace)  # type: ignore[attr-defined]
+        return ss, space, counters
+
+    # -- re-validation -------------------------------------------------------------------
+    def _finish(self, plan: GlobalPlan, goal: Goal) -> GlobalPlan:
+        """Check the plan node by node and edge by edge, resample waypoints, measure it."""
+        d, b = self.dim, self.bounds
+        states, controls, durations = plan.states, plan.controls_N, plan.durations_s
+
+        def fail(msg: str) -> GlobalPlan:
+            return replace(plan, status=PlanStatus.INVALID_PLAN, message=msg)
+
+        for k in range(len(durations)):
+            if np.any(np.abs(controls[k]) > b.force_bound_N * (1 + 1e-9)):
+                return fail(f"edge {k}: force {controls[k].tolist()} beyond the bound")
+            end = propagate(states[k], controls[k], b.mass_kg, durations[k])
+            if not np.allclose(end, states[k + 1], atol=1e-7):
+                return fail(f"edge {k}: node {k + 1} does not follow the dynamics")
+        for k, st in enumerate(states):
+            if np.linalg.norm(st[d:]) > b.max_speed_mps + 1e-9:
+                return fail(f"node {k}: speed beyond the limit")
+        times = plan.node_times_s
+        for k in range(len(durations)):
+            def at(t: float, k: int = k) -> tuple[tuple[float, float, float], float]:
+                x = propagate(states[k], controls[k], b.mass_kg, t)
+                return self._xyz(x[:d]), float(np.linalg.norm(x[d:]))
+            if not is_motion_free(self.collision, at, float(durations[k]), self.step_s * (1 + 1e-9),
+                                  self.accel_norm_mps2):
+                return fail(f"edge {k} (t = {times[k]:.1f} s) is not collision-free")
+        goal_err = float(np.linalg.norm(states[-1][:d] - np.asarray(goal.position_m[:d])))
+        if goal_err >= goal.tolerance_m or \
+                np.linalg.norm(states[-1][d:]) >= self.settings.goal_velocity_tolerance_mps:
+            return fail("the last state is not in the goal region")
+        wp_times, wps = resample(plan, self.settings.waypoint_period_s)
+        for t, st in zip(wp_times, wps, strict=True):
+            if np.linalg.norm(st[d:]) > b.max_speed_mps + 1e-9 or \
+                    not position_is_free_exact(self.collision, self._xyz(st[:d])):
+                return fail(f"waypoint at t = {t:.1f} s is not valid")
+        # Dense samples (one per step_m of travel) for length and clearance.
+        n = max(2, math.ceil(plan.duration_s / self.step_s) + 1)
+        ts = np.linspace(0.0, plan.duration_s, n)
+        pts = np.array([plan.state_at(t)[:d] for t in ts])
+        length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+        clearance = min(self.bare.distance_m(*self._xyz(p)) for p in pts)
+        return replace(plan, waypoint_times_s=wp_times, waypoints=wps, path_length_m=length,
+                       min_clearance_m=float(clearance))
+
+
+class _GoalRegion(ob.GoalSampleableRegion):
+    """Goal: ``|p - g| < tol`` and ``|v| < tol_v`` (distance scaled to position units)."""
+
+    def __init__(self, si, dim: int, goal_m: Sequence[float], tol_m: float, tol_v_mps: float,
+                 velocity_weight_s: float) -> None:
+        super().__init__(si)
+        self.dim = dim
+        self.g = list(goal_m)
+        self.scale = tol_m / tol_v_mps / velocity_weight_s
+        self.setThreshold(tol_m)
+
+    def distanceGoal(self, st) -> float:
+        d = self.dim
+        dp = math.sqrt(sum((st[i] - self.g[i]) ** 2 for i in range(d)))
+        dv = math.sqrt(sum(st[d + i] ** 2 for i in range(d))) * self.scale
+        return max(dp, dv)
+
+    def sampleGoal(self, st) -> None:
+        for i in range(self.dim):
+            st[i] = self.g[i]
+            st[self.dim + i] = 0.0
+
+    def maxSampleCount(self) -> int:
+        return 1 << 30
