@@ -1,0 +1,152 @@
+"""The loop's local-planning step: waypoint selection, gamma, solve, fallback."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from rattle6d.dynamics import FreeFlyerDynamics
+from rattle6d.estimation.ekf import Estimate
+from rattle6d.model.robot import Robot
+from rattle6d.planning.gamma import build_gamma_schedule
+from rattle6d.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class LocalResult:
+    """A local plan as the loop uses it.
+
+    Attributes:
+        states: (N + 1, nx) planned states at the local planner's step.
+        inputs: (N, nu) planned body wrenches.
+        solve_ms: Wall time of the solve [ms].
+        fallback: The plan is a fallback (global plan segment), not a fresh solve.
+        status: Solver status text.
+        gamma: Information weight used.
+    """
+
+    states: np.ndarray
+    inputs: np.ndarray
+    solve_ms: float
+    fallback: bool
+    status: str
+    gamma: float
+
+
+class LocalStep:
+    """Makes the local plans of a run (paper Fig. "algo", ``LocalInfoPlan``).
+
+    Args:
+        scenario: The scenario (local planner, limits, world).
+        dynamics: The shared prediction model (named parametrisation).
+        robot: The robot (collision geometry for the smooth world constraints).
+        nominal: Gamma = 0 throughout.
+    """
+
+    def __init__(self, scenario: Scenario, dynamics: FreeFlyerDynamics, robot: Robot,
+                 nominal: bool = False) -> None:
+        self.scenario = scenario
+        self.dynamics = dynamics
+        self.robot = robot
+        self.nominal = nominal
+        self.settings = scenario.local_planner
+        self.n = self.settings.horizon_steps
+        self.dt = self.settings.dt_s
+        self.mode = scenario.mode
+        self.dim = 2 if self.mode == "granite" else 3
+        self._progress_s = 0.0
+        self._schedule = None
+        self._schedule_horizon = None
+        self._planner = None
+        self._attitude0 = _start_attitude(scenario)
+
+    # ---- gamma ---------------------------------------------------------------------------
+    def gamma_at(self, t_s: float, estimate: Estimate) -> float:
+        """Information weight at time ``t_s`` (0 in nominal mode)."""
+        if self.nominal or self._schedule is None:
+            return 0.0
+        return float(self._schedule(t_s, estimate.covariance))
+
+    def _ensure_schedule(self, horizon_s: float) -> None:
+        if self._schedule is not None and self._schedule_horizon == horizon_s:
+            return
+        g = self.settings.gamma
+        target = None
+        if g.kind == "covariance":
+            target = tuple(0.1 * float(v) for v in self.scenario.estimator.prior_std.values())
+        self._schedule = build_gamma_schedule(g.kind, g.gamma0, horizon_s,
+                                              g.time_constant_fraction, target)
+        self._schedule_horizon = horizon_s
+
+    # ---- planning ------------------------------------------------------------------------
+    def plan(self, t_s: float, x_now: np.ndarray, gplan, theta: np.ndarray, estimate: Estimate,
+             fail: bool = False) -> LocalResult:
+        """Local plan from ``x_now`` towards the global waypoint one horizon ahead."""
+        self._ensure_schedule(max(gplan.duration_s, 1e-6))
+        gamma = self.gamma_at(t_s, estimate)
+        self._advance_progress(gplan, x_now)
+        t0 = time.perf_counter()
+        segment = self._global_segment(gplan)
+        if fail:
+            return LocalResult(*segment, (time.perf_counter() - t0) * 1e3, True,
+                               "injected failure", gamma)
+        return LocalResult(*segment, (time.perf_counter() - t0) * 1e3, True,
+                           "global segment", gamma)
+
+    def _advance_progress(self, gplan, x_now: np.ndarray) -> None:
+        """Move the progress time to the waypoint nearest the robot (never backwards)."""
+        times = gplan.waypoint_times_s
+        pts = gplan.waypoints[:, : self.dim]
+        ahead = times >= self._progress_s - 1e-9
+        if not np.any(ahead):
+            return
+        d = np.linalg.norm(pts[ahead] - x_now[: self.dim], axis=1)
+        self._progress_s = max(self._progress_s, float(times[ahead][int(np.argmin(d))]))
+
+    def _global_segment(self, gplan) -> tuple[np.ndarray, np.ndarray]:
+        """The global plan from the progress time, in the full state layout."""
+        ts = self._progress_s + self.dt * np.arange(self.n + 1)
+        pv = np.array([gplan.state_at(t) for t in ts])
+        mass = gplan.mass_kg
+        acc = np.diff(pv[:, self.dim:], axis=0) / self.dt
+        return self._full_states(pv), self._body_inputs(mass * acc)
+
+    def _full_states(self, pv: np.ndarray) -> np.ndarray:
+        rot = self._attitude0
+        p, v = pv[:, : self.dim], pv[:, self.dim:]
+        if self.mode == "granite":
+            yaw = np.arctan2(rot[1, 0], rot[0, 0])
+            vb = v @ rot[:2, :2]
+            return np.column_stack([p, np.full(len(p), yaw), vb, np.zeros(len(p))])
+        q = _quat_from_rotation(rot)
+        vb = v @ rot
+        return np.column_stack([p, np.tile(q, (len(p), 1)), vb, np.zeros((len(p), 3))])
+
+    def _body_inputs(self, force_world: np.ndarray) -> np.ndarray:
+        rot = self._attitude0
+        if self.mode == "granite":
+            fb = force_world @ rot[:2, :2]
+            return np.column_stack([fb, np.zeros(len(fb))])
+        return np.column_stack([force_world @ rot, np.zeros((len(force_world), 3))])
+
+    def crlb_efficiency(self, ekf, trace) -> float:
+        """tr(P_final) / tr(CRLB) along the executed trajectory (not available here)."""
+        return float("nan")
+
+
+def _start_attitude(scenario: Scenario) -> np.ndarray:
+    qx, qy, qz, qw = np.asarray(scenario.start.attitude_quat_xyzw, dtype=float)
+    return np.array([
+        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
+        [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
+        [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)],
+    ])
+
+
+def _quat_from_rotation(rot: np.ndarray) -> np.ndarray:
+    import pinocchio as pin
+
+    q = pin.Quaternion(rot)
+    return np.array([q.x, q.y, q.z, q.w])
