@@ -174,7 +174,7 @@ def _group_panel(ax, groups, ylabel: str, title_change: bool = True) -> None:
     ax.set_ylabel(ylabel, fontsize=9)
     ax.set_ylim(bottom=0.0)
     ax.grid(True, axis="y", alpha=0.3)
-    ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useOffset=False)
+    ax.ticklabel_format(axis="y", style="sci", scilimits=(-4, 5), useOffset=False)
     means = [np.nanmean(g[1]) if np.any(np.isfinite(g[1])) else math.nan for g in groups]
     if title_change and len(means) == 2 and all(np.isfinite(means)) and means[1] > 0:
         ax.set_title(f"{100.0 * (means[0] / means[1] - 1.0):+.0f} % vs nominal", fontsize=9)
