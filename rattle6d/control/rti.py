@@ -143,3 +143,27 @@ class RtiController(TrackingController):
         self._z[:] = qp.results.z
         u_seq = u_guess + du.reshape(self.n, self.dynamics.nu)
         return Solution(ControlStatus.SOLVED, u_seq, xs.copy(), iterations)
+
+    def solve_converged(self, x0, x_ref, u_ref, theta, u_guess=None, max_iterations=50,
+                        tol=1e-10):  # fmt: skip
+        """Iterate the Gauss-Newton SQP to convergence from one state (no shifting).
+
+        A check of the RTI's fixed point (the same KKT point as the converged
+        baseline), not a control step: it neither touches the warm start nor the stats.
+
+        Returns:
+            ``(u_sequence (N, nu), iterations)``.
+        """
+        x0, x_ref, u_ref, theta = self._as_arrays(x0, x_ref, u_ref, theta)
+        u = np.clip(u_ref if u_guess is None else u_guess, -self.u_max, self.u_max)
+        qp = proxqp.dense.QP(self.n * self.dynamics.nu, 0, 0, True)
+        qp.settings.eps_abs, qp.settings.eps_rel, qp.settings.max_iter = 1e-12, 0.0, 1000
+        for it in range(1, max_iterations + 1):
+            _, h, g, lb, ub = self.build_qp(x0, x_ref, u_ref, theta, u)
+            qp.init(h, g, None, None, None, None, None, l_box=lb, u_box=ub)
+            qp.solve()
+            du = np.array(qp.results.x).reshape(u.shape)
+            u = u + du
+            if np.max(np.abs(du)) < tol:
+                break
+        return u, it

@@ -1,7 +1,8 @@
-"""Closed-loop plant for the controller tests: Pinocchio forward dynamics (pin.aba).
+"""Helpers of the controller tests: references, biased estimates, a pin.aba plant.
 
-The truth simulator of issue #4 (rattle6d/sim) had not landed when these tests were
-written, so the plant integrates ``pin.aba`` of the one-body composite model (arm
+The closed-loop tests run on the truth simulator (rattle6d.sim); :class:`AbaPlant`
+is the light plant used where the simulator's actuator lag and noise would only
+blur an exact check: it integrates ``pin.aba`` of the one-body composite model (arm
 locked, payload attached: :func:`rattle6d.model.robot.rigid_body_model`) with
 semi-implicit Euler sub-steps on the manifold (``pin.integrate``).
 """
@@ -12,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from rattle6d.dynamics.state import state_from_pin, state_to_pin
+from rattle6d.control import NmpcSettings
 from rattle6d.model.parameters import InertialParameters
 from rattle6d.model.robot import rigid_body_model
 
@@ -56,3 +58,27 @@ def rest_to_rest_reference(dynamics, theta, x_start, u_peak, dt_s, n_move, n_tot
 def window(x_ref_full, u_ref_full, k, n):
     """Reference window of ``n`` stages starting at index ``k``."""
     return x_ref_full[k : k + n + 1], u_ref_full[k : k + n]
+
+
+def biased(parameters: InertialParameters, error: float = 0.2) -> InertialParameters:
+    """The estimate the tests give the controller: mass -20 %, CoM x0.8, inertia +20 %."""
+    return InertialParameters(
+        parameters.mass_kg * (1 - error),
+        parameters.com_body_m * (1 - error),
+        parameters.inertia_com_kgm2 * (1 + error),
+    )
+
+
+def theta_of(mode: str, parameters: InertialParameters) -> np.ndarray:
+    """Parameters in the layout of the named dynamics of ``mode``."""
+    return parameters.named() if mode == "iss" else parameters.planar()
+
+
+def rest_state(mode: str) -> np.ndarray:
+    x = np.zeros(13 if mode == "iss" else 6)
+    if mode == "iss":
+        x[6] = 1.0
+    return x
+
+
+SHORT = NmpcSettings(horizon_steps=8, time_budget_s=10.0)
