@@ -80,6 +80,7 @@ class LoopOutcome:
     robot: object
     truth_final: object
     crlb_efficiency: float
+    nees: float = float("nan")
 
 
 def _named_index(mode: str, names: tuple[str, ...]) -> list[int]:
@@ -221,8 +222,12 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
             progress(truth.time_s, "info" if local.gamma_at(t, est) > 0 else "track", est)
     est = ekf.estimate()
     eff = _crlb_efficiency(ekf, local, trace, dynamics)
+    try:
+        nees = float(ekf.nees(truth.parameters))
+    except Exception:  # noqa: BLE001 - a consistency figure must never fail a run
+        nees = float("nan")
     return LoopOutcome(status, t_goal, trace, counters, time.perf_counter() - wall0,
-                       truth.time_s, names, est, gplan, robot, truth, eff)
+                       truth.time_s, names, est, gplan, robot, truth, eff, nees)
 
 
 def _crlb_efficiency(ekf, local, trace, dynamics) -> float:
