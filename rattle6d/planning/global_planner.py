@@ -52,7 +52,7 @@ def build_global_planner(scenario: Scenario, parts: Sequence[CollisionPartLike] 
     if mass_kg is None:
         from rattle6d.model.robot import load_robot
 
-        mass_kg = float(load_robot(scenario.robot).parameters.m)
+        mass_kg = float(load_robot(scenario.robot).parameters.mass_kg)
     world = scenario.world
     if extra_obstacles:
         from dataclasses import replace

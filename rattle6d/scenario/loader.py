@@ -137,8 +137,7 @@ def _resolve_urdf(t: Table, key: str, source: Path, value: Any = None) -> Path:
 
 
 def _robot(t: Table, mode: str, source: Path) -> RobotSpec:
-    urdf = _resolve_urdf(t, "urdf", source) if t.has("urdf") else \
-        _resolve_urdf(t, "urdf", source, "astrobee.urdf")
+    urdf = _resolve_urdf(t, "urdf", source, t.raw("urdf", "astrobee.urdf"))
     names = t.raw("attachments", [])
     if not isinstance(names, list):
         raise t.error("attachments", "must be a list of URDF file names", names)
