@@ -15,7 +15,7 @@ def quick_start_commands() -> list[str]:
 
 def test_readme_opens_with_install_and_run_then_install_and_test():
     first, second = quick_start_commands()
-    assert "pip install -e ." in first and "rattle6d " in first
+    assert "pip install -e ." in first and "rattle6d run scenarios/" in first
     assert 'pip install -e ".[test]"' in second and "pytest" in second
     text = (ROOT / "README.md").read_text()
     assert text.index("## Quick start") < text.index("## Architecture")

@@ -199,8 +199,8 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
             if inject is not None and inject("measurement", m.time_s) and twist is not None:
                 twist = np.full_like(twist, np.nan)
             report = ekf.step(u, sensor_dt, twist)
-            counters.rejected_measurements += int(getattr(report, "rejected", False))
-            counters.skipped_measurements += int(getattr(report, "skipped", False))
+            counters.rejected_measurements += int(report.status == "rejected")
+            counters.skipped_measurements += int(report.status == "missing")
             if m.valid:
                 x_meas = m.state
         k += 1

@@ -1,0 +1,106 @@
+"""End to end: the RATTLE loop on a short granite scenario, its files and failure paths."""
+
+import json
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+import rattle6d
+from rattle6d.cli import main
+from rattle6d.viz import RunLog
+
+ROOT = Path(__file__).resolve().parents[2]
+SHORT = ROOT / "scenarios" / "granite_short.toml"
+
+
+@pytest.fixture(scope="module")
+def short_scenario():
+    return rattle6d.load_scenario(SHORT)
+
+
+@pytest.fixture(scope="module")
+def short_run(short_scenario, tmp_path_factory):
+    result = rattle6d.run(short_scenario, seed=3)
+    out = result.write(tmp_path_factory.mktemp("run"))
+    return result, out
+
+
+def test_short_run_reaches_the_goal_without_collision(short_run, short_scenario):
+    result, _ = short_run
+    s = result.summary
+    assert s["status"] == "reached" and s["reached_goal"]
+    assert 0 < s["time_to_goal_s"] < short_scenario.run.time_limit_s
+    assert s["min_clearance_m"] > 0
+    final = result.outcome.trace.x_true[-1]
+    goal = np.asarray(short_scenario.goal.position_m[:2])
+    assert np.linalg.norm(final[:2] - goal) <= short_scenario.goal.tolerance_m
+    # inputs within the actuator limits
+    u = np.asarray(result.outcome.trace.u_cmd)
+    assert np.all(np.abs(u[:, :2]) <= 0.4 + 1e-9) and np.all(np.abs(u[:, 2]) <= 0.04 + 1e-9)
+
+
+def test_estimates_improve_on_the_prior(short_run, short_scenario):
+    result, _ = short_run
+    s = result.summary
+    guess, prior_std = short_scenario.estimator.initial_guess, short_scenario.estimator.prior_std
+    for name in ("m", "cy", "Izz"):
+        err0 = abs(guess[name] - s["theta_true"][name])
+        err = abs(s["theta_est"][name] - s["theta_true"][name])
+        assert err < 0.2 * err0, name
+        assert s["theta_std"][name] < 0.2 * prior_std[name], name
+    assert abs(s["theta_est"]["m"] - s["theta_true"]["m"]) / s["theta_true"]["m"] < 0.02
+
+
+def test_every_output_file_exists_and_parses(short_run):
+    result, out = short_run
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("status", "reached_goal", "time_to_goal_s", "fuel_Ns", "info_aware",
+                "theta_true", "theta_est", "theta_std", "nees", "crlb_efficiency",
+                "min_clearance_m", "wall_time_s", "real_time_factor", "local_plan_ms",
+                "nmpc_ms", "fallbacks"):
+        assert key in summary, key
+    assert set(summary["theta_est"]) == {"m", "cx", "cy", "Izz"}
+    assert summary["fuel_Ns"] > 0 and summary["real_time_factor"] > 1
+    log = RunLog.load_npz(out / "log.npz")
+    assert log.x_true.shape == (len(log.t_s), 6) and log.theta_est.shape[1] == 4
+    np.testing.assert_allclose(log.x_true, np.asarray(result.outcome.trace.x_true))
+    for png in ("estimates.png", "trajectory.png"):
+        image = mpimg.imread(out / png)
+        assert image.shape[0] > 300 and image.shape[1] > 300
+    html = (out / "scene.html").read_text()
+    assert "<html" in html.lower() and "src=\"http" not in html
+    assert len(html) > 100_000
+    assert not list(out.glob(".*"))  # no temporary leftovers
+
+
+def test_cli_run_writes_the_folder_and_exits_zero(tmp_path, capsys):
+    code = main(["run", str(SHORT), "--seed", "1", "--quiet", "--out", str(tmp_path / "r")])
+    assert code == 0
+    assert "status" in capsys.readouterr().out
+    assert json.loads((tmp_path / "r" / "summary.json").read_text())["status"] == "reached"
+
+
+def test_injected_solver_failures_and_nan_measurements_do_not_stop_the_run(short_scenario):
+    def inject(what, t):
+        if what == "local":
+            return t < 7.0  # the first two local plans fail
+        if what == "nmpc":
+            return 5.0 <= t < 5.35  # a few NMPC steps get a NaN parameter vector
+        return 2.0 <= t < 3.0  # a second of NaN twists
+    result = rattle6d.run(short_scenario, seed=4, inject=inject)
+    s = result.summary
+    assert s["status"] == "reached"
+    assert s["fallbacks"]["nmpc"] >= 3
+    assert s["fallbacks"]["local_plan"] >= 2
+    assert s["fallbacks"]["skipped_measurements"] >= 60
+
+
+def test_bad_scenario_is_one_line_exit_two(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(SHORT.read_text().replace("tolerance_m = 0.05", "tolerance_m = -1"))
+    assert main(["run", str(bad), "--quiet", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "goal.tolerance_m" in err[0]
+    assert not (tmp_path / "o").exists()
