@@ -157,8 +157,9 @@ def fisher_information(
     eta: np.ndarray,
     dt_s: float | np.ndarray,
     prior_information: np.ndarray | None = None,
+    initial_twist_information: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Numeric FIM along a trajectory of any length (loop over ``model.stage``).
+    r"""Numeric FIM along a trajectory of any length (loop over ``model.stage``).
 
     Args:
         model: The FIM building blocks.
@@ -167,6 +168,12 @@ def fisher_information(
         eta: Parameter coordinates to evaluate at (e.g. the truth or the estimate).
         dt_s: Step (scalar) or per-step array of length N [s].
         prior_information: Optional ``p x p`` prior information.
+        initial_twist_information: If given (``nv x nv``), the initial twist is an
+            unknown nuisance with this prior information (as in the EKF, which
+            starts from a measured twist); the result is then the parameters' block
+            of the joint information after eliminating it (Schur complement),
+            :math:`F_{\eta\eta} - F_{\eta\nu_0} F_{\nu_0\nu_0}^{-1} F_{\nu_0\eta}`.
+            The measurement at ``k = 0`` is counted.
 
     Returns:
         The ``p x p`` FIM (symmetric).
@@ -180,6 +187,9 @@ def fisher_information(
             f"{twists.shape} and {wrenches.shape}"
         )
     dts = np.broadcast_to(np.asarray(dt_s, dtype=float), (n,))
+    if initial_twist_information is not None:
+        return _fim_with_initial_twist(model, twists, wrenches, eta, dts, prior_information,
+                                       np.asarray(initial_twist_information, dtype=float))
     sens = np.zeros((model.nv, model.np_))
     info = np.zeros((model.np_, model.np_)) if prior_information is None else np.array(
         prior_information, dtype=float
@@ -190,3 +200,22 @@ def fisher_information(
         sens = np.asarray(step(twists[:, k], wrenches[:, k], eta, dts[k], sens))
         info += (sens.T * weight) @ sens
     return 0.5 * (info + info.T)
+
+
+def _fim_with_initial_twist(model, twists, wrenches, eta, dts, prior, info_v0):
+    nv, p = model.nv, model.np_
+    weight = 1.0 / model.twist_noise_std**2
+    sens = np.hstack([np.eye(nv), np.zeros((nv, p))])  # d nu_k / d [nu_0, eta]
+    info = np.zeros((nv + p, nv + p))
+    info[:nv, :nv] = info_v0
+    if prior is not None:
+        info[nv:, nv:] += prior
+    info += (sens.T * weight) @ sens
+    for k in range(wrenches.shape[1]):
+        _, a, _, g = model.model.jacobians(twists[:, k], wrenches[:, k], eta, dts[k])
+        sens = a @ sens
+        sens[:, nv:] += g
+        info += (sens.T * weight) @ sens
+    info = 0.5 * (info + info.T)
+    f_vv, f_ve, f_ee = info[:nv, :nv], info[:nv, nv:], info[nv:, nv:]
+    return f_ee - f_ve.T @ np.linalg.solve(f_vv, f_ve)
