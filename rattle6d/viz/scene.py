@@ -9,7 +9,8 @@ Scene tree (under meshcat's ``/meshcat`` root): ``world/keep_in/<i>``
 (solid), ``plans/global``, ``plans/waypoints``, ``plans/local/<i>``,
 ``trajectory/executed``, ``markers/start``, ``markers/goal`` and
 ``robot/<collision part>``; the ``robot`` group is animated along the truth
-state (granite: pose from (x, y, yaw) at z = 0).
+state (granite: pose from (x, y, yaw) at z = 0). The ``/meshcat`` root is shifted
+so that the view centre sits at the origin the orbit camera looks at.
 """
 
 from __future__ import annotations
@@ -115,7 +116,7 @@ def _draw_world(vis, scenario, z_table: float | None) -> None:
     for i, box in enumerate(world.keep_out):
         b = _clip_granite(box, z_table, 0.05)
         vis[f"world/keep_out/{i}"].set_object(
-            mg.Box(list(b.size_m)), mg.MeshLambertMaterial(color=0x777777, opacity=0.85))
+            mg.Box(list(b.size_m)), mg.MeshLambertMaterial(color=0x777777, opacity=0.5))
         vis[f"world/keep_out/{i}"].set_transform(_pose(np.eye(3), b.center_m))
     used: set[str] = set()
     for i, obs in enumerate(world.obstacles):
@@ -137,6 +138,11 @@ def _draw_world(vis, scenario, z_table: float | None) -> None:
             geom, intrinsic = mg.Cylinder(length, obs.radius_m), _ROT_Y_TO_Z
         elif isinstance(obs, SphereObstacle):
             geom, intrinsic = mg.Sphere(obs.radius_m), np.eye(4)
+        elif isinstance(obs, EllipsoidObstacle) and z_table is not None:
+            # Granite ellipses are 2-D (z semi-axis 1 m): draw the elliptic prism.
+            pose[2, 3] = z_table + 0.5 * h
+            intrinsic = np.diag([obs.radii_m[0], obs.radii_m[1], 1.0, 1.0]) @ _ROT_Y_TO_Z
+            geom = mg.Cylinder(h, 1.0)
         elif isinstance(obs, EllipsoidObstacle):
             geom, intrinsic = mg.Ellipsoid(np.asarray(obs.radii_m, dtype=float)), np.eye(4)
         else:  # pragma: no cover - World only holds the four types
@@ -182,6 +188,33 @@ def _draw_robot(vis, robot) -> None:
         node.set_transform(part.placement_in_body @ intrinsic)
 
 
+def _set_view(vis, log: RunLog, scenario, robot, z_table: float | None) -> None:
+    """Centre the scene on the moving area and aim the default camera at it from above-behind.
+
+    meshcat's orbit camera always looks at the page's origin, so the whole ``/meshcat``
+    tree is shifted by minus the view centre (object poses below it stay in the world
+    frame); the default grid is hidden (the granite table is drawn instead).
+    """
+    vis["/Grid"].set_property("visible", False)
+    if z_table is not None:
+        b = scenario.world.keep_in_bounds()
+        lo, hi = np.asarray(b.min_m[:2]), np.asarray(b.max_m[:2])
+        center = np.array([*(0.5 * (lo + hi)), z_table])
+        extent = float(np.max(hi - lo))
+    else:
+        vis["/Axes"].set_property("visible", False)
+        pts = np.vstack([log.positions_true_m, log.global_plan_positions.reshape(-1, 3)])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        center = 0.5 * (lo + hi)
+        extent = float(np.max(hi - lo)) + 2.0 * robot.bounding_radius_m
+    vis.set_transform(_pose(np.eye(3), -center))
+    vis["/Axes"].set_transform(_pose(np.eye(3), -center))  # at the world origin
+    offset = 1.3 * max(extent, 0.5) * np.array([-0.45, -0.8, 0.75])
+    # The camera object lives in meshcat's y-up "rotated" frame: world (x, y, z) = (x, -z, y).
+    vis["/Cameras/default/rotated/<object>"].set_property(
+        "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
+
+
 def _frame_indices(t_s: np.ndarray, max_frames: int) -> np.ndarray:
     k = len(t_s)
     if k <= max_frames:
@@ -215,6 +248,7 @@ def build_scene(vis: meshcat.Visualizer, log: RunLog, scenario, robot, *,
     _draw_world(vis, scenario, z_table)
     _draw_plans(vis, log, scenario)
     _draw_robot(vis, robot)
+    _set_view(vis, log, scenario, robot, z_table)
     idx = _frame_indices(log.t_s, max_frames)
     poses = body_poses(log.mode, log.x_true[idx])
     t_rel = log.t_s[idx] - log.t_s[0]

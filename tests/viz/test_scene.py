@@ -188,7 +188,11 @@ def test_chromium_renders_the_page(granite_html, tmp_path):
                     "--virtual-time-budget=5000", f"--screenshot={shot}",
                     path.resolve().as_uri()], check=True, timeout=120, capture_output=True)
     import matplotlib.image as mpimg
-    assert mpimg.imread(shot)[..., :3].std() > 0.02
+    rgb = mpimg.imread(shot)[..., :3]
+    red = (rgb[..., 0] > 0.55) & (rgb[..., 1] < 0.35) & (rgb[..., 2] < 0.35)  # obstacles
+    orange = (rgb[..., 0] > 0.8) & (rgb[..., 1] > 0.35) & (rgb[..., 1] < 0.7) \
+        & (rgb[..., 2] < 0.3)  # the payload
+    assert red.sum() > 200 and orange.sum() > 100, (red.sum(), orange.sum())
 
 
 def test_shipped_scenarios_render(tmp_path):
