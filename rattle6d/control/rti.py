@@ -158,7 +158,7 @@ class RtiController(TrackingController):
         u = np.clip(u_ref if u_guess is None else u_guess, -self.u_max, self.u_max)
         qp = proxqp.dense.QP(self.n * self.dynamics.nu, 0, 0, True)
         qp.settings.eps_abs, qp.settings.eps_rel, qp.settings.max_iter = 1e-12, 0.0, 1000
-        for it in range(1, max_iterations + 1):
+        for it in range(1, max_iterations + 1):  # noqa: B007 (returned)
             _, h, g, lb, ub = self.build_qp(x0, x_ref, u_ref, theta, u)
             qp.init(h, g, None, None, None, None, None, l_box=lb, u_box=ub)
             qp.solve()

@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from rattle6d.dynamics.state import state_from_pin, state_to_pin
 from rattle6d.control import NmpcSettings
+from rattle6d.dynamics.state import state_from_pin, state_to_pin
 from rattle6d.model.parameters import InertialParameters
 from rattle6d.model.robot import rigid_body_model
 

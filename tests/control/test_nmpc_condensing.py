@@ -16,8 +16,10 @@ def _problem(dyn, seed=0):
     rng = np.random.default_rng(seed)
     if dyn.mode == "iss":
         theta = np.array([15.27, 0.01, -0.02, 0.005, 0.3, 0.35, 0.28, 0.01, -0.005, 0.002])
-        x0 = dyn.integrate(np.r_[0.1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0],
-                           np.r_[0, 0, 0, 0.3, -0.2, 0.5, 0.01, 0.02, 0, 0.05, 0.01, 0.02])  # fmt: skip
+        x0 = dyn.integrate(
+            np.r_[0.1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0],
+            np.r_[0, 0, 0, 0.3, -0.2, 0.5, 0.01, 0.02, 0, 0.05, 0.01, 0.02],
+        )
     else:
         theta = np.array([31.0, 0.01, -0.1, 1.0])
         x0 = np.r_[0.1, 0.2, 0.3, 0.01, 0.02, 0.05]
@@ -80,7 +82,7 @@ def test_condensed_gradient_is_the_true_cost_gradient(mode, dynamics, tracking_m
 @pytest.mark.parametrize("mode", ["iss", "granite"])
 def test_residual_jacobian_matches_finite_differences(mode, dynamics, tracking_models):
     dyn, model = dynamics[mode], tracking_models[mode]
-    theta, x0, x_ref, _, _ = _problem(dyn, seed=2)
+    _, x0, x_ref, _, _ = _problem(dyn, seed=2)
     r0, e = (np.asarray(v) for v in model.residual(x0, x_ref[3]))
     eps = 1e-7
     for j in range(dyn.ndx):
@@ -90,8 +92,8 @@ def test_residual_jacobian_matches_finite_differences(mode, dynamics, tracking_m
         np.testing.assert_allclose((rp - r0.ravel()) / eps, e[:, j], atol=1e-5)
 
 
-def test_attitude_residual_is_sign_invariant_and_bounded(dynamics, tracking_models):
-    dyn, model = dynamics["iss"], tracking_models["iss"]
+def test_attitude_residual_is_sign_invariant_and_bounded(tracking_models):
+    model = tracking_models["iss"]
     x_ref = np.r_[0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0.0]
     angle = 0.4
     x = x_ref.copy()

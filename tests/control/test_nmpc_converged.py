@@ -14,8 +14,10 @@ def _problem(dyn, seed):
     rng = np.random.default_rng(seed)
     if dyn.mode == "iss":
         theta = np.array([15.27, 0.01, -0.02, 0.0, 0.3, 0.3, 0.3, 0, 0, 0])
-        x0 = dyn.integrate(np.r_[0.1, 0, 0, 0, 0, 0, 1, np.zeros(6)],
-                           np.r_[0, 0, 0, 0.2, 0.4, 0, 0.01, 0.02, 0, 0.05, 0.01, 0.02])  # fmt: skip
+        x0 = dyn.integrate(
+            np.r_[0.1, 0, 0, 0, 0, 0, 1, np.zeros(6)],
+            np.r_[0, 0, 0, 0.2, 0.4, 0, 0.01, 0.02, 0, 0.05, 0.01, 0.02],
+        )
     else:
         theta = np.array([31.0, 0.01, -0.1, 1.0])
         x0 = np.r_[0.1, 0.2, 0.3, 0.01, 0.02, 0.05]
@@ -51,11 +53,17 @@ def test_rti_and_ipopt_track_alike_in_closed_loop(mode, dynamics, tracking_model
     robot = request.getfixturevalue(f"{mode}_robot")
     dyn = dynamics[mode]
     theta = theta_of(mode, biased(robot.parameters))
-    controllers = [RtiController(dyn, SHORT, tracking_models[mode]),
-                   IpoptController(dyn, SHORT, tracking_models[mode])]  # fmt: skip
-    x_start = dyn.integrate(np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(6)] if mode == "iss"
-                            else np.zeros(6), np.full(dyn.ndx, 0.0))  # fmt: skip
-    peak = np.r_[0.1, -0.05, 0.05, 0.005, 0.008, -0.01] if mode == "iss" else np.r_[0.1, -0.05, 0.01]
+    controllers = [
+        RtiController(dyn, SHORT, tracking_models[mode]),
+        IpoptController(dyn, SHORT, tracking_models[mode]),
+    ]
+    x_start = dyn.integrate(
+        np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(6)] if mode == "iss" else np.zeros(6),
+        np.full(dyn.ndx, 0.0),
+    )
+    peak = (
+        np.r_[0.1, -0.05, 0.05, 0.005, 0.008, -0.01] if mode == "iss" else np.r_[0.1, -0.05, 0.01]
+    )
     x_ref, u_ref = rest_to_rest_reference(dyn, theta, x_start, peak, SHORT.dt_s, 30, 40)
     plant = AbaPlant(mode, robot.parameters)
     offset = np.zeros(dyn.ndx)
