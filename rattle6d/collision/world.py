@@ -82,6 +82,9 @@ class CollisionWorld:
         for obj in self._objects:
             self._manager.registerObject(obj)
         self._manager.setup()
+        boxes = [o.getAABB() for o in self._objects]
+        self._aabb_lo = np.array([np.asarray(b.min_) for b in boxes]).reshape(-1, 3)
+        self._aabb_hi = np.array([np.asarray(b.max_) for b in boxes]).reshape(-1, 3)
         self._robot = coal.CollisionObject(volume.shape, coal.Transform3s())
         self._T = coal.Transform3s()
         self._p = np.zeros(3)
@@ -197,23 +200,36 @@ class CollisionWorld:
             shapes = [(part.geometry, R @ part.placement_in_body[:3, :3],
                        p + R @ part.placement_in_body[:3, 3]) for part in self.parts]
         best: Clearance | None = None
+        req = coal.DistanceRequest()
+        req.enable_signed_distance = True
         for geometry, rot, trans in shapes:
-            obj = coal.CollisionObject(geometry, coal.Transform3s(rot, trans))
+            pose = coal.Transform3s(rot, trans)
+            obj = coal.CollisionObject(geometry, pose)
             obj.computeAABB()
+            # Broadphase lower bound, then exact pairs among the objects whose AABB
+            # is within it (nearest points are ordered robot -> world only pairwise).
             cb = coal.DistanceCallBackDefault()
             cb.data.request.enable_signed_distance = True
-            cb.data.request.enable_nearest_points = True
             cb.data.result.min_distance = _FAR_M
             self._manager.distance(obj, cb)
-            res = cb.data.result
-            d = min(float(res.min_distance), _FAR_M)
-            if best is None or d < best.distance_m:
-                if d >= _FAR_M:
-                    p1 = p2 = tuple(trans.tolist())
-                else:
-                    p1 = tuple(np.asarray(res.getNearestPoint1()).tolist())
-                    p2 = tuple(np.asarray(res.getNearestPoint2()).tolist())
-                best = Clearance(d, p1, p2)  # type: ignore[arg-type]
+            d_min = min(float(cb.data.result.min_distance), _FAR_M)
+            if d_min >= _FAR_M:
+                if best is None:
+                    p1 = tuple(trans.tolist())
+                    best = Clearance(_FAR_M, p1, p1)  # type: ignore[arg-type]
+                continue
+            aabb = obj.getAABB()
+            lo, hi = np.asarray(aabb.min_), np.asarray(aabb.max_)
+            gap = np.maximum(np.maximum(self._aabb_lo - hi, lo - self._aabb_hi), 0.0)
+            near = np.flatnonzero(np.linalg.norm(gap, axis=1) <= max(d_min, 0.0) + 1e-6)
+            for i in near:
+                other = self._objects[int(i)]
+                res = coal.DistanceResult()
+                d = coal.distance(geometry, pose, other.collisionGeometry(),
+                                  other.getTransform(), req, res)
+                if best is None or d < best.distance_m:
+                    best = Clearance(float(d), tuple(np.asarray(res.getNearestPoint1()).tolist()),
+                                     tuple(np.asarray(res.getNearestPoint2()).tolist()))
         assert best is not None
         return best
 
