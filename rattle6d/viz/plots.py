@@ -60,6 +60,8 @@ def save_figure(fig: Figure, path: Path | str) -> Path:
 
 def _truth_changes(t_s: np.ndarray, truth: np.ndarray) -> np.ndarray:
     """Times where any truth parameter changes (payload swaps)."""
+    if len(t_s) < 2:
+        return np.zeros(0)
     jumps = np.any(np.abs(np.diff(truth, axis=0)) > 1e-12 * (1 + np.abs(truth[1:])), axis=1)
     return t_s[1:][jumps]
 
@@ -108,6 +110,8 @@ def plot_estimates(log: RunLog, path: Path | str, title: str | None = None) -> P
         for ts in swaps:
             ax.axvline(ts, color="0.4", lw=0.8, ls=":")
         ax.set_ylim(*_ylim(est, std, truth))
+        if len(t) == 0:
+            ax.text(0.5, 0.5, "no samples", transform=ax.transAxes, ha="center", va="center")
         ax.set_ylabel(parameter_label(name))
         ax.grid(True, alpha=0.3)
         ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useOffset=False)

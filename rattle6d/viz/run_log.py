@@ -37,9 +37,11 @@ class RunLog:
         mode: ``"iss"`` (6-DOF) or ``"granite"`` (3-DOF table).
         scenario_name: Name of the scenario run.
         param_names: Names of the estimated parameters, length P (e.g. ``m, cx, cy, Izz``).
-        t_s: Sample times, shape (K,) [s], non-decreasing.
+        t_s: Sample times, shape (K,) [s], non-decreasing (K = 0 is allowed: a run that
+            failed before its first step still gets a log and figures).
         x_true: Truth state of CM0, shape (K, nx): iss ``[p(3), q_xyzw(4), v_body(3),
-            w_body(3)]``, granite ``[x, y, yaw, vx_body, vy_body, wz]``.
+            w_body(3)]``, granite ``[x, y, yaw, vx_body, vy_body, wz]``; non-finite rows
+            (a diverged simulation) are kept and skipped by the figures.
         x_meas: Measured state, shape (K, nx); rows of NaN for dropouts.
         u_cmd: Commanded body wrench at CM0, shape (K, nu).
         theta_true: Truth parameter values, shape (K, P) (steps at a payload swap).
@@ -95,8 +97,8 @@ class RunLog:
             "theta_true": (k, p), "theta_est": (k, p), "theta_std": (k, p), "gamma": (k,),
             "local_plan_t0_s": (n_local,),
         }
-        if k < 1:
-            raise VizError(f"RunLog.t_s must have shape (K,) with K >= 1, got {self.t_s.shape}")
+        if k < 0:
+            raise VizError(f"RunLog.t_s must have shape (K,), got {self.t_s.shape}")
         for key, shape in expected.items():
             got = getattr(self, key).shape
             if got != shape:
@@ -111,10 +113,13 @@ class RunLog:
                            f"got {self.local_plans.shape}")
         if not np.all(np.isfinite(self.t_s)) or np.any(np.diff(self.t_s) < 0):
             raise VizError("RunLog.t_s must be finite and non-decreasing")
-        if not np.all(np.isfinite(self.x_true)):
-            raise VizError("RunLog.x_true must be finite (only x_meas may hold NaN dropouts)")
 
     # -- views ---------------------------------------------------------------------------
+
+    @property
+    def valid_rows(self) -> np.ndarray:
+        """Mask of the samples whose truth state is finite (a diverged run may end in NaN)."""
+        return np.all(np.isfinite(self.x_true), axis=1)
 
     @property
     def positions_true_m(self) -> np.ndarray:
@@ -126,6 +131,9 @@ class RunLog:
     @property
     def final(self) -> dict[str, dict[str, float]]:
         """Final estimate, std and truth keyed by parameter name (summary.json shape)."""
+        if len(self.t_s) == 0:
+            return {key: dict.fromkeys(self.param_names, float("nan"))
+                    for key in ("theta_est", "theta_std", "theta_true")}
         return {key: dict(zip(self.param_names, map(float, getattr(self, key)[-1]), strict=True))
                 for key in ("theta_est", "theta_std", "theta_true")}
 

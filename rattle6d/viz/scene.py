@@ -170,7 +170,9 @@ def _draw_plans(vis, log: RunLog, scenario) -> None:
         ok = np.all(np.isfinite(plan), axis=1)
         if ok.sum() >= 2:
             vis[f"plans/local/{i:03d}"].set_object(_line(plan[ok], 0xdd4444))
-    vis["trajectory/executed"].set_object(_line(log.positions_true_m, 0x1f4fbf))
+    executed = log.positions_true_m[log.valid_rows]
+    if len(executed) >= 2:
+        vis["trajectory/executed"].set_object(_line(executed, 0x1f4fbf))
     vis["markers/start"].set_object(mg.Sphere(0.03), mg.MeshLambertMaterial(color=0xffcc00))
     vis["markers/start"].set_transform(_pose(np.eye(3), scenario.start.position_m))
     vis["markers/goal"].set_object(mg.Sphere(scenario.goal.tolerance_m),
@@ -203,7 +205,10 @@ def _set_view(vis, log: RunLog, scenario, robot, z_table: float | None) -> None:
         extent = float(np.max(hi - lo))
     else:
         vis["/Axes"].set_property("visible", False)
-        pts = np.vstack([log.positions_true_m, log.global_plan_positions.reshape(-1, 3)])
+        pts = np.vstack([log.positions_true_m, log.global_plan_positions.reshape(-1, 3),
+                         np.atleast_2d(scenario.start.position_m),
+                         np.atleast_2d(scenario.goal.position_m)])
+        pts = pts[np.all(np.isfinite(pts), axis=1)]
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         center = 0.5 * (lo + hi)
         extent = float(np.max(hi - lo)) + 2.0 * robot.bounding_radius_m
@@ -249,18 +254,25 @@ def build_scene(vis: meshcat.Visualizer, log: RunLog, scenario, robot, *,
     _draw_plans(vis, log, scenario)
     _draw_robot(vis, robot)
     _set_view(vis, log, scenario, robot, z_table)
-    idx = _frame_indices(log.t_s, max_frames)
-    poses = body_poses(log.mode, log.x_true[idx])
-    t_rel = log.t_s[idx] - log.t_s[0]
-    anim = Animation(default_framerate=fps)
-    last = -1
-    for t, pose in zip(t_rel, poses, strict=True):
-        frame = max(last + 1, math.floor(t * fps / playback_speed + 0.5))
-        with anim.at_frame(vis, frame) as f:
-            f["robot"].set_transform(pose)
-        last = frame
+    valid = np.flatnonzero(log.valid_rows)
+    idx = valid[_frame_indices(log.t_s[valid], max_frames)]
+    if len(idx):
+        poses = body_poses(log.mode, log.x_true[idx])
+        t_rel = log.t_s[idx] - log.t_s[idx[0]]
+    else:  # nothing logged: show the robot at the scenario's start
+        start = scenario.start
+        poses = body_poses("iss", np.r_[start.position_m, start.attitude_quat_xyzw])
+        t_rel = np.zeros(1)
     vis["robot"].set_transform(poses[0])
-    vis.set_animation(anim, play=True, repetitions=1)
+    if len(idx) >= 2:
+        anim = Animation(default_framerate=fps)
+        last = -1
+        for t, pose in zip(t_rel, poses, strict=True):
+            frame = max(last + 1, math.floor(t * fps / playback_speed + 0.5))
+            with anim.at_frame(vis, frame) as f:
+                f["robot"].set_transform(pose)
+            last = frame
+        vis.set_animation(anim, play=True, repetitions=1)
     paths = tuple(p for p in window.paths if p not in before) \
         if isinstance(window, RecordingWindow) else ()
     return SceneSummary(paths, len(idx), float(t_rel[-1]))

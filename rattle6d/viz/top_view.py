@@ -144,9 +144,11 @@ def draw_top_view(ax, log: RunLog, scenario, robot) -> None:
                 label="waypoints", zorder=4)
     pos = log.positions_true_m
     ax.plot(pos[:, 0], pos[:, 1], color=PATH_COLOR, lw=1.6, label="executed", zorder=4)
-    poses = body_poses(log.mode, log.x_true[[0, -1]])
-    draw_robot(ax, robot, poses[0], "start", 0.35)
-    draw_robot(ax, robot, poses[1], "end", 0.7)
+    valid = np.flatnonzero(log.valid_rows)
+    if len(valid):  # footprints at the first and last finite truth states
+        poses = body_poses(log.mode, log.x_true[[valid[0], valid[-1]]])
+        draw_robot(ax, robot, poses[0], "start", 0.35)
+        draw_robot(ax, robot, poses[1], "end", 0.7)
     goal = scenario.goal
     ax.add_patch(Circle(goal.position_m[:2], goal.tolerance_m, fill=False, ec="k", ls="--",
                         lw=1.2, zorder=6, label="goal region"))

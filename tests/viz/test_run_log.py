@@ -60,10 +60,8 @@ def test_bad_shapes_and_mode_give_one_line_errors(granite_case):
         dataclasses.replace(log, local_plan_t0_s=log.local_plan_t0_s[:-1])
     with pytest.raises(VizError, match="non-decreasing"):
         dataclasses.replace(log, t_s=log.t_s[::-1])
-    x = log.x_true.copy()
-    x[3, 0] = np.nan
-    with pytest.raises(VizError, match="x_true must be finite"):
-        dataclasses.replace(log, x_true=x)
+    with pytest.raises(VizError, match="must be numeric"):
+        dataclasses.replace(log, gamma=["a"] * len(log.t_s))
     assert issubclass(VizError, Rattle6dError)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import dataclasses
 import json
 import re
 import shutil
@@ -16,7 +17,14 @@ from viz_cases import make_log
 
 from rattle6d.model.robot import load_robot
 from rattle6d.scenario import load_scenario
-from rattle6d.viz import VizError, build_scene_html, plot_trajectory, serve_replay
+from rattle6d.viz import (
+    RunLog,
+    VizError,
+    build_scene_html,
+    plot_estimates,
+    plot_trajectory,
+    serve_replay,
+)
 from rattle6d.viz.footprint import body_poses, payload_part_names
 from rattle6d.viz.scene import MAX_FRAMES
 
@@ -240,3 +248,40 @@ def test_serve_replay_rejects_missing_log_and_wrong_mode(granite_case, iss_case,
     iss_case[2].save_npz(tmp_path / "log.npz")
     with pytest.raises(VizError, match="does not match the scenario's mode"):
         serve_replay(tmp_path, scenario, robot)
+
+
+def _truncated(log, n: int):
+    keys = ("t_s", "x_true", "x_meas", "u_cmd", "theta_true", "theta_est", "theta_std", "gamma")
+    return dataclasses.replace(log, **{k: getattr(log, k)[:n] for k in keys})
+
+
+def test_empty_run_still_gets_log_figures_and_page(granite_case, tmp_path):
+    """A run that failed before its first step: K = 0 samples, nothing raises."""
+    scenario, robot, log = granite_case
+    empty = _truncated(log, 0)
+    back = RunLog.load_npz(empty.save_npz(tmp_path / "log.npz"))
+    assert back.t_s.shape == (0,) and back.x_true.shape == (0, 6)
+    assert np.isnan(back.final["theta_est"]["m"])
+    for f in (plot_estimates(empty, tmp_path / "e.png"),
+              plot_trajectory(empty, scenario, robot, tmp_path / "t.png")):
+        assert f.read_bytes()[:4] == b"\x89PNG"
+    cmds = _commands(build_scene_html(empty, scenario, robot, tmp_path / "s.html")
+                     .read_text(encoding="utf-8"))
+    assert not any(c["type"] == "set_animation" for c in cmds)
+    start = np.eye(4)
+    start[:3, 3] = scenario.start.position_m
+    assert np.allclose(_transforms(cmds)["/meshcat/robot"], start)
+
+
+def test_diverged_tail_is_skipped(iss_case, tmp_path):
+    scenario, robot, log = iss_case
+    x = log.x_true.copy()
+    x[-30:] = np.nan
+    bad = dataclasses.replace(log, x_true=x)
+    plot_trajectory(bad, scenario, robot, tmp_path / "t.png")
+    cmds = _commands(build_scene_html(bad, scenario, robot, tmp_path / "s.html")
+                     .read_text(encoding="utf-8"))
+    keys, _ = _animation_keys(cmds, "/meshcat/robot", "position")
+    p = np.array([k["value"] for k in keys])
+    assert len(p) == len(log.t_s) - 30 and np.all(np.isfinite(p))
+    assert np.allclose(p, x[:-30, :3])
