@@ -42,7 +42,6 @@ from rattle6d.model.parameters import (
     NAMES_6DOF,
     InertialParameters,
     named_to_pi_expr,
-    planar_to_named,
 )
 from rattle6d.model.spec import Mode
 
@@ -165,15 +164,24 @@ class ParameterCoordinates:
         return np.asarray(self.named_jacobian_fn(eta))
 
     def to_parameters(self, eta: np.ndarray) -> InertialParameters:
-        """The body of ``eta`` (3-DOF: out-of-plane entries from the reference)."""
+        """The body of ``eta``.
+
+        3-DOF: the out-of-plane inertia is unobservable, so the 3-D body is built
+        from second moments about the CoM: ``Sxx + Syy = Izz`` split in the
+        reference's ratio, ``Szz`` from the reference, no products of inertia
+        (a real body for every ``Izz > 0``); ``cz`` from the reference.
+        """
         named = self.to_named(eta)
-        if self.mode == "granite":
-            named = planar_to_named(named, self.reference)
-            named[6] = max(named[6], 1e-12)
-            # Keep a real 3-D body: raise Ixx, Iyy if the planar Izz outgrew them.
-            named[4] = max(named[4], named[6])
-            named[5] = max(named[5], named[6])
-        return InertialParameters.from_named(named)
+        if self.mode == "iss":
+            return InertialParameters.from_named(named)
+        ref = self.reference.inertia_com_kgm2
+        sigma_ref = 0.5 * np.trace(ref) - np.diag(ref)
+        sigma_ref = np.clip(sigma_ref, 1e-12, None)
+        share = sigma_ref[0] / (sigma_ref[0] + sigma_ref[1])
+        sigma = np.array([share * named[3], (1 - share) * named[3], sigma_ref[2]])
+        inertia = np.diag(sigma.sum() - sigma)
+        com = np.array([named[1], named[2], self.reference.com_body_m[2]])
+        return InertialParameters(named[0], com, inertia)
 
     def covariance_from_named_std(self, body: InertialParameters, std: Sequence[float]):
         """Coordinates covariance equivalent (to first order) to per-parameter std.

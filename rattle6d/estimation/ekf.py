@@ -259,6 +259,8 @@ class ParameterEkf:
             self.P[:nv, :nv] = self.R
             self.initialised = True
             return self._report("initialised", np.zeros(nv), 0.0)
+        if not np.all(np.isfinite(self.P)):
+            self._repair()
         innov = y - self.z[:nv]
         s_mat = self.P[:nv, :nv] + self.R
         try:

@@ -79,7 +79,7 @@ def test_crlb_bounds_ekf_covariance_and_efficiency(granite_robot, ekf_runner):
     base = EkfSettings(prior_std={"m": 3.0, "cx": 0.02, "cy": 0.02, "Izz": 0.1},
                        twist_noise_density=(1e-9, 1e-9))
     settings = replace(IDEAL)
-    ekf, sim, log = ekf_runner(granite_robot, settings, granite_robot.parameters, 40.0,
+    ekf, _sim, log = ekf_runner(granite_robot, settings, granite_robot.parameters, 40.0,
                             seed=3, base=base, log=True)
     c = ekf.coordinates
     fm = FisherModel(c, (settings.sensors.velocity_noise_std_mps,
