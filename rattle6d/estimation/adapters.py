@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
+
 from rattle6d.estimation.settings import EkfSettings
+from rattle6d.exceptions import EstimationError
+from rattle6d.model.parameters import NAMES_6DOF, InertialParameters
 from rattle6d.sim.actuators import wrench_limits
 from rattle6d.sim.settings import SimulatorSettings
 
@@ -32,3 +36,43 @@ def matched_to_simulator(
         actuator_time_constant_s=a.time_constant_s,
         wrench_limit=tuple(float(v) for v in wrench_limits(a, mode)),
     )
+
+
+def prior_from_scenario(section, nominal: InertialParameters) -> InertialParameters:
+    """The estimator's initial body: ``initial_guess`` over the robot's nominal values.
+
+    Args:
+        section: ``rattle6d.scenario.settings.EstimatorSettings``.
+        nominal: Body that fills the parameters the guess does not name.
+    """
+    named = dict(zip(NAMES_6DOF, nominal.named(), strict=True))
+    for key, value in section.initial_guess.items():
+        if key not in named:
+            raise EstimationError(f"estimator.initial_guess: unknown parameter '{key}'; "
+                                  f"allowed: {', '.join(NAMES_6DOF)}")  # fmt: skip
+        named[key] = float(value)
+    return InertialParameters.from_named(np.array([named[n] for n in NAMES_6DOF]))
+
+
+def ekf_settings_from_scenario(section, simulator: SimulatorSettings, mode: str) -> EkfSettings:
+    """Map ``scenario.estimator`` onto :class:`EkfSettings`, noise model from the simulator.
+
+    The scenario's ``process_noise_std`` is per update (at the sensor rate); the
+    EKF takes a density per sqrt(s). ``batch_size`` does not apply: this filter
+    is sequential (one update per measurement).
+
+    Args:
+        section: ``rattle6d.scenario.settings.EstimatorSettings``.
+        simulator: The simulator settings in use (e.g. from
+            :func:`rattle6d.sim.adapters.simulator_settings_from_scenario`).
+        mode: ``"iss"`` or ``"granite"``.
+    """
+    rate = simulator.sensors.rate_hz
+    walk = {k: float(v) * np.sqrt(rate) for k, v in section.process_noise_std.items()}
+    base = EkfSettings(
+        estimated=tuple(section.parameters),
+        prior_std={k: float(v) for k, v in section.prior_std.items()},
+        random_walk_std=walk,
+        chi2_gate=float(section.chi2_gate) if np.isfinite(section.chi2_gate) else 1e300,
+    )
+    return matched_to_simulator(simulator, mode, base)
