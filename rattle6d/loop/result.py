@@ -47,6 +47,12 @@ class RunResult:
         for i, p in enumerate(plans):
             local[i, : len(p)] = p
         gp = tr.global_plans[-1] if tr.global_plans else np.zeros((0, 3))
+        gplan = o.global_plan
+        dense = gp
+        if getattr(gplan, "solved", False):
+            dim = gplan.dim
+            pts = gplan.sample(0.25)[1][:, :dim]  # the curved edges, finely sampled
+            dense = np.column_stack([pts, np.zeros((len(pts), 3 - dim))]) if dim == 2 else pts
         k = len(tr.t_s)
         nx = 6 if o.robot.mode == "granite" else 13
         nu = 3 if o.robot.mode == "granite" else 6
@@ -60,7 +66,7 @@ class RunResult:
             t_s=np.asarray(tr.t_s, dtype=float), x_true=arr(tr.x_true, nx),
             x_meas=arr(tr.x_meas, nx), u_cmd=arr(tr.u_cmd, nu),
             theta_true=arr(tr.theta_true, p), theta_est=arr(tr.theta_est, p),
-            theta_std=arr(tr.theta_std, p), global_plan_positions=gp, global_waypoints=gp,
+            theta_std=arr(tr.theta_std, p), global_plan_positions=dense, global_waypoints=gp,
             local_plans=local, local_plan_t0_s=np.asarray(tr.local_plan_t0_s, dtype=float),
             info_aware=bool(self.summary["info_aware"]),
             gamma=np.asarray(tr.gamma, dtype=float),

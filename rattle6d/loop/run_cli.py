@@ -205,6 +205,6 @@ def view_command(args: argparse.Namespace) -> int:
         scenario_path = Path("scenarios") / f"{name}.toml"
     scenario = load_scenario(scenario_path)
     server = serve_replay(args.run_dir, scenario, load_robot(scenario.robot))
-    print(f"meshcat replay at {server.url} (Ctrl-C to stop)")
+    print("Ctrl-C to stop")
     serve_forever(server)
     return 0
