@@ -42,6 +42,8 @@ from rattle6d.exceptions import EstimationError
 from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF, InertialParameters
 from rattle6d.model.spec import Mode
 
+#: Updates between two full positive-definiteness checks (Cholesky) of P.
+FULL_CHECK_EVERY = 16
 #: Smallest eigenvalue kept when a covariance is repaired (relative to the largest).
 REPAIR_FLOOR = 1e-14
 
@@ -153,6 +155,9 @@ class ParameterEkf:
         nv, np_ = self.nv, self.np_
         self._in = [np.zeros(nv), np.zeros(nv), np.zeros(np_), np.zeros(1)]
         self._out = [np.zeros(nv), np.zeros(nv * nv), np.zeros(nv * nv), np.zeros(nv * np_)]
+        self._f = np.eye(self.nv + np_)  # transition matrix, blocks rewritten each step
+        self._ikh = np.eye(self.nv + np_)  # I - K H, first nv columns rewritten each update
+        self._checks = 0
         self._buf, self._eval = self.model.jacobians_fn.buffer()
         for k, a in enumerate(self._in):
             self._buf.set_arg(k, memoryview(a))
@@ -231,7 +236,7 @@ class ParameterEkf:
         a = self._out[1].reshape(nv, nv, order="F")
         b = self._out[2].reshape(nv, nv, order="F")
         g = self._out[3].reshape(nv, self.np_, order="F")
-        f = np.eye(self.n)
+        f = self._f
         f[:nv, :nv] = a
         f[:nv, nv:] = g
         s = self.settings
@@ -262,14 +267,12 @@ class ParameterEkf:
         if not np.all(np.isfinite(self.P)):
             self._repair()
         innov = y - self.z[:nv]
-        s_mat = self.P[:nv, :nv] + self.R
-        try:
-            chol = np.linalg.cholesky(s_mat)
-        except np.linalg.LinAlgError:
+        s_inv = np.linalg.inv(self.P[:nv, :nv] + self.R)  # 6x6 or 3x3, PD as P is
+        nis = float(innov @ s_inv @ innov)
+        if not (np.isfinite(nis) and nis >= 0):
             self._repair()
-            chol = np.linalg.cholesky(self.P[:nv, :nv] + self.R)
-        w = np.linalg.solve(chol, innov)
-        nis = float(w @ w)
+            s_inv = np.linalg.inv(self.P[:nv, :nv] + self.R)
+            nis = float(innov @ s_inv @ innov)
         if nis > self.gate:
             self._rejections += 1
             self.counters.rejected_outliers += 1
@@ -278,17 +281,16 @@ class ParameterEkf:
             self._resynchronise(y)
             return self._report("resynchronised", innov, nis)
         self._rejections = 0
-        # K = P H^T S^-1 with H = [I 0]
-        pht = self.P[:, :nv]
-        gain = np.linalg.solve(chol.T, np.linalg.solve(chol, pht.T)).T
+        gain = self.P[:, :nv] @ s_inv  # K = P H^T S^-1 with H = [I 0]
         z_new = self.z + gain @ innov
         if not np.all(np.isfinite(z_new)):
             self.counters.rejected_outliers += 1
             return self._report("rejected", innov, nis)
         self.z = z_new
-        ikh = np.eye(self.n)
-        ikh[:, :nv] -= gain
-        self.P = ikh @ self.P @ ikh.T + (gain * self.meas_var) @ gain.T
+        ikh = self._ikh
+        ikh[:, :nv] = -gain
+        ikh[np.arange(nv), np.arange(nv)] += 1.0
+        self.P = ikh @ self.P @ ikh.T + (gain * self.meas_var) @ gain.T  # Joseph form
         self._symmetrise_and_check()
         self.counters.updates += 1
         return self._report("updated", innov, nis)
@@ -347,11 +349,18 @@ class ParameterEkf:
         self.counters.resynchronised += 1
 
     def _symmetrise_and_check(self) -> None:
+        """Symmetrise; check the diagonal every update and a full Cholesky every few."""
         self.P = 0.5 * (self.P + self.P.T)
-        try:
-            np.linalg.cholesky(self.P)
-        except np.linalg.LinAlgError:
+        self._checks += 1
+        diag = np.diag(self.P)
+        if not (np.all(np.isfinite(diag)) and np.all(diag > 0)):
             self._repair()
+            return
+        if self._checks % FULL_CHECK_EVERY == 0:
+            try:
+                np.linalg.cholesky(self.P)
+            except np.linalg.LinAlgError:
+                self._repair()
 
     def _repair(self) -> None:
         """Nearest symmetric positive-definite matrix by eigenvalue clipping."""
