@@ -64,3 +64,36 @@ def condense(
     h[np.diag_indices_from(h)] += r_diag
     g = j.T @ (q_sqrt * r).ravel() + r_diag * du_ref
     return h, g
+
+
+class Condenser:
+    """:func:`condense` with preallocated buffers, for the control loop.
+
+    The weights are folded into the residual Jacobians (``sqrt(Q_k) E_k``, a small
+    array) before the product with the (reused, causal) prediction matrix, and the
+    Hessian is one Gram product of the weighted stacked Jacobian.
+    """
+
+    def __init__(self, n: int, ndx: int, nu: int, q_sqrt: np.ndarray, r_diag: np.ndarray):
+        self.q_sqrt = np.asarray(q_sqrt, dtype=float).reshape(n, ndx)
+        self.r_diag = np.asarray(r_diag, dtype=float).reshape(n * nu)
+        self._s = np.zeros((n, ndx, n * nu))
+        self._j = np.zeros((n, ndx, n * nu))
+        self._diag = np.arange(n * nu)
+
+    def __call__(self, a, b, e, r, du_ref) -> tuple[np.ndarray, np.ndarray]:
+        """``(H, g)`` as :func:`condense` with this object's weights."""
+        n, ndx, nu = b.shape
+        s = self._s
+        for k in range(n):
+            if k:
+                np.matmul(a[k], s[k - 1, :, : k * nu], out=s[k, :, : k * nu])
+            s[k, :, k * nu : (k + 1) * nu] = b[k]
+        ew = e * self.q_sqrt[:, :, None]
+        np.matmul(ew, s, out=self._j)
+        j = self._j.reshape(n * ndx, n * nu)
+        h = j.T @ j
+        h[self._diag, self._diag] += self.r_diag
+        g = j.T @ (self.q_sqrt * r).ravel()
+        g += self.r_diag * du_ref
+        return h, g

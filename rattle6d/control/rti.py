@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 from proxsuite import proxqp
 
-from rattle6d.control.condensing import condense
+from rattle6d.control.condensing import Condenser
 from rattle6d.control.controller import Solution, TrackingController
 from rattle6d.control.result import ControlStatus
 from rattle6d.control.settings import NmpcSettings
@@ -75,6 +75,7 @@ class RtiController(TrackingController):
             self._buffer.set_res(i, memoryview(arr))
         self._q_sqrt = np.sqrt(self.q_stage)
         self._r_tiled = np.tile(self.r_diag, n)
+        self.condenser = Condenser(n, d.ndx, d.nu, self._q_sqrt, self._r_tiled)
         nz = n * d.nu
         self.qp = proxqp.dense.QP(nz, 0, 0, True)
         self.qp.settings.max_iter = self.settings.max_qp_iterations
@@ -111,7 +112,7 @@ class RtiController(TrackingController):
     def build_qp(self, x0, x_ref, u_ref, theta, u_guess):
         """The condensed QP ``(H, g, lb, ub)`` around the rollout of ``u_guess``."""
         xs, a, b, r, e = self.linearisation(x0, u_guess, x_ref, theta)
-        h, g = condense(a, b, e, r, self._q_sqrt, self._r_tiled, np.ravel(u_guess - u_ref))
+        h, g = self.condenser(a, b, e, r, np.ravel(u_guess - u_ref))
         lb = np.ravel(-self.u_max - u_guess)
         ub = np.ravel(self.u_max - u_guess)
         return xs, h, g, lb, ub

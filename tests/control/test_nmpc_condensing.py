@@ -106,3 +106,19 @@ def test_attitude_residual_is_sign_invariant_and_bounded(tracking_models):
     np.testing.assert_allclose(r_pos[3:6], [0, 0, 2 * np.sin(angle / 2)], atol=1e-15)
     x[3:7] = [1, 0, 0, 0]  # 180 degrees: bounded, finite
     assert np.all(np.isfinite(np.asarray(model.residual(x, x_ref)[0])))
+
+
+@pytest.mark.parametrize("mode", ["iss", "granite"])
+def test_buffered_condenser_equals_reference_condense(mode, dynamics, tracking_models):
+    from rattle6d.control.condensing import condense
+
+    dyn = dynamics[mode]
+    ctl = RtiController(dyn, SHORT, tracking_models[mode])
+    theta, x0, x_ref, u_ref, u_guess = _problem(dyn, seed=3)
+    _, a, b, r, e = ctl.linearisation(x0, u_guess, x_ref, theta)
+    du_ref = np.ravel(u_guess - u_ref)
+    h_ref, g_ref = condense(a, b, e, r, ctl._q_sqrt, ctl._r_tiled, du_ref)
+    for _ in range(2):  # buffers reused
+        h, g = ctl.condenser(a, b, e, r, du_ref)
+        np.testing.assert_allclose(h, h_ref, rtol=1e-12, atol=1e-12 * np.abs(h_ref).max())
+        np.testing.assert_allclose(g, g_ref, rtol=1e-12, atol=1e-12 * np.abs(g_ref).max())
