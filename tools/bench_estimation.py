@@ -27,7 +27,7 @@ except ImportError:  # pragma: no cover
 
 
 from rattle6d.estimation.adapters import ekf_settings_from_scenario, prior_from_scenario
-from rattle6d.estimation.crlb import crlb, efficiency
+from rattle6d.estimation.crlb import crlb, efficiency, posterior_crlb
 from rattle6d.estimation.ekf import ParameterEkf
 from rattle6d.estimation.fisher import FisherModel, fisher_information
 from rattle6d.model.parameters import NAMES_6DOF
@@ -81,7 +81,7 @@ def convergence(name, duration_s, seed=0):
     exc = Multisine(AMPLITUDE[robot.mode], seed=seed)
     m0 = sim.measure()
     ekf.update(m0.twist_body)
-    twists, wrenches, dts = [sim.state[m0.twist_slice]], [], []
+    twists, wrenches, commands, dts = [sim.state[m0.twist_slice]], [], [], []
     curve = {"t": [], "value": [], "std": []}
     for _ in range(round(duration_s / CONTROL_S)):
         u = exc(sim.time_s)
@@ -90,6 +90,7 @@ def convergence(name, duration_s, seed=0):
             ekf.predict(u, dts[-1])
             ekf.update(m.twist_body if m.valid else None)
             twists.append(sim.state[m.twist_slice])
+            commands.append(u)
             wrenches.append(np.clip(u, -np.array(ekf.settings.wrench_limit),
                                     np.array(ekf.settings.wrench_limit)))
         est = ekf.estimate()
@@ -106,6 +107,9 @@ def convergence(name, duration_s, seed=0):
                               prior_information=np.linalg.inv(ekf.prior_covariance),
                               initial_twist_information=np.linalg.inv(ekf.R))
     eff = efficiency(ekf.parameter_covariance, crlb(info), ekf.coordinates.coordinate_names)
+    bound = posterior_crlb(robot.mode, prior, ekf.settings, np.array(twists), np.array(commands),
+                           np.array(dts), truth)
+    eff_post = efficiency(ekf.parameter_covariance, bound, ekf.coordinates.coordinate_names)
     final = ekf.estimate().as_dict()
     return {
         "scenario": name, "mode": robot.mode, "duration_s": duration_s, "seed": seed,
@@ -116,6 +120,8 @@ def convergence(name, duration_s, seed=0):
         "nees": ekf.nees(truth),
         "efficiency_trP_over_trCRLB": eff.total,
         "efficiency_per_parameter": eff.as_dict(),
+        "efficiency_trP_over_trPCRLB": eff_post.total,
+        "efficiency_posterior_per_parameter": eff_post.as_dict(),
         "counters": vars(ekf.counters),
         "curve": curve,
     }
@@ -166,8 +172,9 @@ def main():
             errs = ", ".join(f"{n} {r['error'][n]:+.4g} (std {r['final'][n]['std']:.3g})"
                              for n in r["names"])
             print(f"{name} after {args.duration:g} s: {errs}")
-            print(f"  NEES {r['nees']:.2f} (dof {len(r['names'])}), tr(P)/tr(CRLB) "
-                  f"{r['efficiency_trP_over_trCRLB']:.3f}, counters {r['counters']}")
+            print(f"  NEES {r['nees']:.2f} (dof {len(r['names'])}), tr(P)/tr(CRLB sensor-only) "
+                  f"{r['efficiency_trP_over_trCRLB']:.3f}, tr(P)/tr(posterior CRLB) "
+                  f"{r['efficiency_trP_over_trPCRLB']:.3f}, counters {r['counters']}")
     Path(f"{args.out}.json").write_text(json.dumps(out, indent=1))
     plot(out["convergence"], f"{args.out}.png")
     print(f"wrote {args.out}.json and {args.out}.png")

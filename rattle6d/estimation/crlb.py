@@ -4,6 +4,11 @@ r"""Cramér-Rao lower bound and estimator efficiency.
 efficiency of an estimator on a run is :math:`\mathrm{tr}(P)/\mathrm{tr}(\mathrm{CRLB})`
 (>= 1 for an unbiased estimator, 1 when efficient), overall and per parameter
 (:math:`P_{ii} / \mathrm{CRLB}_{ii}`).
+
+Two bounds: :func:`crlb` inverts the sensor-noise-only FIM of :mod:`.fisher`
+(the paper's, what the planner maximises: no process noise, so it is the
+tighter, optimistic one), and :func:`posterior_crlb` includes the actuator
+noise and the random walk (the bound an EKF on the real plant can reach).
 """
 
 from __future__ import annotations
@@ -12,7 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rattle6d.estimation.settings import EkfSettings
 from rattle6d.exceptions import EstimationError
+from rattle6d.model.parameters import InertialParameters
 
 
 def crlb(information: np.ndarray) -> np.ndarray:
@@ -63,3 +70,48 @@ def efficiency(covariance: np.ndarray, bound: np.ndarray, names: tuple[str, ...]
     if p.shape != b.shape or p.shape[0] != len(names):
         raise EstimationError(f"covariance {p.shape} and bound {b.shape} must match {len(names)}")
     return Efficiency(float(np.trace(p) / np.trace(b)), np.diag(p) / np.diag(b), tuple(names))
+
+
+def posterior_crlb(
+    mode: str,
+    prior: InertialParameters,
+    settings: EkfSettings,
+    twists: np.ndarray,
+    wrenches: np.ndarray,
+    dts: np.ndarray,
+    truth: InertialParameters,
+) -> np.ndarray:
+    r"""Posterior CRLB of the parameters with the filter's process noise (Tichavsky 1998).
+
+    For additive Gaussian noise the posterior information obeys the Riccati
+    recursion of the EKF with its Jacobians evaluated at the *true* states,
+    :math:`P^-_{k+1} = F_k P_k F_k^T + Q_k`,
+    :math:`P_{k+1} = ((P^-_{k+1})^{-1} + H^T R^{-1} H)^{-1}`, which is what this
+    runs (the EKF's own predict/update on the truth, with zero innovations). Unlike
+    :func:`crlb` of the sensor-only FIM, it accounts for the actuator noise and
+    random walk, so ``tr(P) / tr(PCRLB)`` close to 1 means an efficient filter.
+
+    Args:
+        mode: ``"iss"`` or ``"granite"``.
+        prior: The filter's prior body (its covariance is the prior information).
+        settings: The filter's settings (noise model).
+        twists: ``(N+1) x nv`` true twists at the measurement times.
+        wrenches: ``N x nu`` commands held over each interval.
+        dts: ``N`` intervals [s].
+        truth: The true body.
+
+    Returns:
+        The bound on the covariance of ``eta`` (``p x p``).
+    """
+    from rattle6d.estimation.ekf import ParameterEkf
+
+    ekf = ParameterEkf(mode, prior, settings)
+    eta_true = ekf.coordinates.from_parameters(truth)
+    twists = np.asarray(twists, dtype=float)
+    ekf.update(twists[0])
+    for k, (u, dt) in enumerate(zip(np.asarray(wrenches, dtype=float), dts, strict=True)):
+        ekf.z[: ekf.nv] = twists[k]
+        ekf.z[ekf.nv :] = eta_true
+        ekf.predict(u, float(dt))
+        ekf.update(ekf.twist.copy())  # zero innovation: covariance update only
+    return ekf.parameter_covariance.copy()

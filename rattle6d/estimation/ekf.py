@@ -26,6 +26,14 @@ the measurement); the covariance is updated in Joseph form, symmetrised, and
 repaired by eigenvalue clipping if it stops being positive definite. Nothing
 here raises in the loop; :meth:`ParameterEkf.reinflate` re-opens the parameter
 covariance when the payload is known to have changed.
+
+Loop usage (the command may change between two samples: predict in pieces)::
+
+    for m in sim.step(wrench_cmd, 0.1):
+        ekf.predict_to(m.time_s, wrench_cmd)
+        ekf.update(m.twist_body if m.valid else None)
+    ekf.predict_to(sim.time_s, wrench_cmd)   # up to the next command change
+    estimate = ekf.estimate()                # parameters, std, counters
 """
 
 from __future__ import annotations
@@ -249,6 +257,13 @@ class ParameterEkf:
         self.P = f @ self.P @ f.T + q
         self.counters.predictions += 1
         return True
+
+    def predict_to(self, time_s: float, wrench_body: np.ndarray) -> bool:
+        """Propagate up to ``time_s`` under ``wrench_body`` (no-op if already there)."""
+        dt = float(time_s) - self.time_s
+        if dt <= 1e-12:
+            return True
+        return self.predict(wrench_body, dt)
 
     def update(self, twist_body: np.ndarray | None) -> UpdateReport:
         """Fuse one measured body twist (``None`` or non-finite: skipped)."""

@@ -49,8 +49,7 @@ def run_ekf(robot, sim_settings, prior, duration_s, seed=0, base=None, ekf=None,
                 out["dt"].append(dt)
                 out["status"].append(rep.status)
             k += 1
-        if sim.time_s - ekf.time_s > 1e-12:
-            ekf.predict(u, sim.time_s - ekf.time_s)
+        ekf.predict_to(sim.time_s, u)
     return ekf, sim, {key: np.array(v) for key, v in out.items()}
 
 

@@ -117,3 +117,24 @@ def test_twist_rows_of_states():
     np.testing.assert_array_equal(twist_of_states("iss", x[:, None]).ravel(), x[7:13])
     xs = np.arange(12.0).reshape(2, 6)
     np.testing.assert_array_equal(twist_of_states("granite", xs), xs.T[3:6])
+
+
+def test_posterior_crlb_includes_process_noise(granite_robot, ekf_runner):
+    from rattle6d.estimation.crlb import posterior_crlb
+    from rattle6d.sim import SimulatorSettings
+
+    truth = granite_robot.parameters
+    settings = SimulatorSettings()  # actuator noise: process noise the sensor-only FIM ignores
+    prior = InertialParameters(truth.mass_kg * 0.9, truth.com_body_m * 0.5,
+                               truth.inertia_com_kgm2 * 0.9)  # fmt: skip
+    ekf, _sim, log = ekf_runner(granite_robot, settings, prior, 30.0, seed=2, log=True)
+    twists = np.vstack([np.zeros(3), log["twist"]])
+    post = posterior_crlb("granite", prior, ekf.settings, twists, log["u"], log["dt"], truth)
+    eff = efficiency(ekf.parameter_covariance, post, ekf.coordinates.coordinate_names)
+    assert 0.9 <= eff.total <= 1.15  # the EKF is (near) efficient for its noise model
+    fm = FisherModel(ekf.coordinates, (0.001, 0.001))
+    sensor_only = crlb(fisher_information(
+        fm, twists.T, log["u"].T, ekf.coordinates.from_parameters(truth), log["dt"],
+        prior_information=np.linalg.inv(ekf.prior_covariance),
+        initial_twist_information=np.linalg.inv(ekf.R)))  # fmt: skip
+    assert np.all(np.diag(post) >= np.diag(sensor_only) * (1 - 1e-6))
