@@ -1,7 +1,7 @@
 r"""Real-time-iteration NMPC: one Gauss-Newton linearisation and one dense QP per step.
 
-Each step (Diehl et al.'s RTI, on the tracking OCP of the paper's Sec. IV with
-gamma = 0):
+Each step solves the paper's problem (opt) with gamma = 0 over the short tracking
+horizon (``NmpcControl`` of its Algorithm 1) by one SQP iteration (Diehl's RTI):
 
 1. roll the warm-start inputs (the previous solution shifted) out from the measured
    state with ``dynamics.step`` and evaluate the tangent Jacobians and tracking

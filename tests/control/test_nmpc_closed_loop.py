@@ -19,7 +19,7 @@ from rattle6d.sim import TruthSimulator
 SETTINGS = NmpcSettings(time_budget_s=10.0)  # no wall-time dependence in tests
 PEAK = {"iss": np.r_[0.12, -0.08, 0.05, 0.008, 0.01, -0.012], "granite": np.r_[0.12, -0.08, 0.01]}
 #: Stated bounds, after a 4 s transient from a 3 cm / 0.1 rad initial offset.
-BOUNDS = {"iss": (0.01, 0.01), "granite": (0.02, 0.015)}  # (position m, attitude rad)
+BOUNDS = {"iss": (0.005, 0.008), "granite": (0.02, 0.012)}  # (position m, attitude rad)
 
 
 def run_closed_loop(mode, robot, dyn, model, steps, theta_schedule, seed=7):

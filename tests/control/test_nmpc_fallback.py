@@ -164,3 +164,26 @@ def test_wrong_shapes_raise_one_clear_error(dynamics, tracking_models):
         ctl.step(_moving("granite"), x_ref[:-1], u_ref, THETA["granite"])
     with pytest.raises(ControlInputError, match="theta must have shape"):
         ctl.step(_moving("granite"), x_ref, u_ref, np.ones(10))
+
+
+class _InfeasibleSolver:
+    """Stands in for the nlpsol: reports local infeasibility, as ipopt would."""
+
+    def __call__(self, **kwargs):
+        return {"x": np.zeros(1), "lam_g": np.zeros(1), "lam_x": np.zeros(1)}
+
+    def stats(self):
+        return {"success": False, "return_status": "Infeasible_Problem_Detected", "iter_count": 7}
+
+
+def test_infeasible_report_falls_back_with_its_status(dynamics, tracking_models):
+    # The tracking QP has only an input box around a feasible guess, so it cannot be
+    # infeasible; the status path is exercised through the baseline's solver report.
+    ctl = IpoptController(dynamics["granite"], SHORT, tracking_models["granite"])
+    x_ref, u_ref = _reference("granite", ctl.n)
+    good = ctl.step(_moving("granite"), x_ref, u_ref, THETA["granite"])
+    ctl.solver = _InfeasibleSolver()
+    step = ctl.step(_moving("granite"), x_ref, u_ref, THETA["granite"])
+    assert step.status is ControlStatus.INFEASIBLE and step.fallback == "shifted"
+    assert step.qp_iterations == 7
+    np.testing.assert_array_equal(step.u_body, good.u_sequence[1])
