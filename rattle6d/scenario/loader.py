@@ -279,6 +279,7 @@ def _random(t: Table, mode: str) -> RandomObstacles:
         shapes=tuple(shapes),
         robot_radius_m=t.number("robot_radius_m", d.robot_radius_m, ge=0.0),
         endpoint_clearance_m=t.number("endpoint_clearance_m", d.endpoint_clearance_m, ge=0.0),
+        path_clearance_m=t.number("path_clearance_m", d.path_clearance_m, ge=0.0),
         max_obstacles=t.integer("max_obstacles", d.max_obstacles, ge=1),
     )
     t.finish()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from scipy import ndimage
 
 from rattle6d.scenario.world import BoxObstacle, CylinderObstacle, Obstacle, RandomObstacles, Vec3
 
@@ -12,6 +13,8 @@ from rattle6d.scenario.world import BoxObstacle, CylinderObstacle, Obstacle, Ran
 OBSTACLE_HEIGHT_M = 2.0
 #: Resolution of the density estimate grid [m].
 _GRID_M = 0.02
+#: Worlds drawn at most before giving up on the corridor condition.
+_MAX_WORLDS = 200
 
 
 def generate_obstacles(spec: RandomObstacles, start_m: Vec3, goal_m: Vec3) -> tuple[Obstacle, ...]:
@@ -21,6 +24,10 @@ def generate_obstacles(spec: RandomObstacles, start_m: Vec3, goal_m: Vec3) -> tu
     grown by ``spec.robot_radius_m`` (the configuration-space density seen by the
     robot's centre), estimated on a 2 cm grid. A candidate whose grown footprint
     comes within ``spec.endpoint_clearance_m`` of the start or the goal is redrawn.
+    A world is kept only if a corridor joins start and goal for a disk of radius
+    ``robot_radius_m + path_clearance_m`` (flood fill, 4-connected 2 cm cells,
+    region border included); otherwise the next world of the same random stream
+    is drawn, so worlds stay deterministic per seed.
 
     Args:
         spec: Generator settings (seed, density, region, sizes, shapes).
@@ -35,9 +42,27 @@ def generate_obstacles(spec: RandomObstacles, start_m: Vec3, goal_m: Vec3) -> tu
     xs = np.arange(lo[0] + _GRID_M / 2, hi[0], _GRID_M)
     ys = np.arange(lo[1] + _GRID_M / 2, hi[1], _GRID_M)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    ends = [np.asarray(start_m[:2], dtype=float), np.asarray(goal_m[:2], dtype=float)]
+    end_cells = [(min(len(xs) - 1, max(0, int((p[0] - lo[0]) / _GRID_M))),
+                  min(len(ys) - 1, max(0, int((p[1] - lo[1]) / _GRID_M)))) for p in ends]
+    obstacles: tuple[Obstacle, ...] = ()
+    for _ in range(_MAX_WORLDS):
+        obstacles, corridor_blocked = _draw(spec, rng, gx, gy, ends)
+        labels, _ = ndimage.label(~corridor_blocked)
+        (i0, j0), (i1, j1) = end_cells
+        if labels[i0, j0] != 0 and labels[i0, j0] == labels[i1, j1]:
+            break
+    return obstacles
+
+
+def _draw(spec: RandomObstacles, rng: np.random.Generator, gx: np.ndarray, gy: np.ndarray,
+          keep_free: list[np.ndarray]) -> tuple[tuple[Obstacle, ...], np.ndarray]:
+    """One world: obstacles until the density is reached, and the corridor-test occupancy."""
+    lo, hi = np.asarray(spec.region_min_m[:2]), np.asarray(spec.region_max_m[:2])
     covered = np.zeros(gx.shape, dtype=bool)
+    wide = np.zeros(gx.shape, dtype=bool)
     grow = spec.robot_radius_m
-    keep_free = [np.asarray(start_m[:2], dtype=float), np.asarray(goal_m[:2], dtype=float)]
+    grow_wide = grow + spec.path_clearance_m
     obstacles: list[Obstacle] = []
     attempts = 0
     while covered.mean() < spec.density and len(obstacles) < spec.max_obstacles:
@@ -63,13 +88,19 @@ def generate_obstacles(spec: RandomObstacles, start_m: Vec3, goal_m: Vec3) -> tu
             dx, dy = gx - center[0], gy - center[1]
             lx, ly = np.abs(cy * dx + sy * dy), np.abs(-sy * dx + cy * dy)
             ex, ey = np.maximum(lx - radius, 0.0), np.maximum(ly - radius, 0.0)
-            covered |= ex**2 + ey**2 <= grow**2
+            dist2 = ex**2 + ey**2
         else:
             obs = CylinderObstacle(center_m=c3, rpy_rad=(0.0, 0.0, 0.0), radius_m=radius,
                                    length_m=OBSTACLE_HEIGHT_M, name=name)
-            covered |= (gx - center[0]) ** 2 + (gy - center[1]) ** 2 <= (radius + grow) ** 2
+            dist2 = np.maximum(np.hypot(gx - center[0], gy - center[1]) - radius, 0.0) ** 2
+        covered |= dist2 <= grow**2
+        wide |= dist2 <= grow_wide**2
         obstacles.append(obs)
-    return tuple(obstacles)
+    # The region's own border blocks the corridor too.
+    n = int(np.ceil(grow_wide / _GRID_M))
+    wide[:n, :] = wide[-n:, :] = True
+    wide[:, :n] = wide[:, -n:] = True
+    return tuple(obstacles), wide
 
 
 def with_random_seed(spec: RandomObstacles, seed: int) -> RandomObstacles:

@@ -193,6 +193,8 @@ class RandomObstacles:
         shapes: Shapes to draw from (``cylinder``, ``box``).
         robot_radius_m: Growth used to measure density [m].
         endpoint_clearance_m: Extra free distance kept around start and goal [m].
+        path_clearance_m: Extra width of the corridor that must join start and goal
+            (for a disk of radius ``robot_radius_m + path_clearance_m``) [m].
         max_obstacles: Safety cap on the count.
     """
 
@@ -204,6 +206,7 @@ class RandomObstacles:
     shapes: tuple[str, ...] = ("cylinder", "box")
     robot_radius_m: float = 0.25
     endpoint_clearance_m: float = 0.05
+    path_clearance_m: float = 0.05
     max_obstacles: int = 200
 
 
