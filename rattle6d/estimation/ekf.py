@@ -1,4 +1,4 @@
-r"""Online EKF on the composite body's inertial parameters (paper Sec. II-C).
+r"""Online EKF on the composite body's inertial parameters (paper, "Online Parameter Estimation").
 
 Design (why this measurement model). The filter state is the body twist *and*
 the parameters, :math:`z = [\nu, \eta]`, with the random-walk parameter model
@@ -61,6 +61,7 @@ class EkfCounters:
     """What the filter did with its measurements."""
 
     predictions: int = 0
+    refused_predictions: int = 0
     updates: int = 0
     skipped_missing: int = 0
     rejected_outliers: int = 0
@@ -222,9 +223,9 @@ class ParameterEkf:
             False (and nothing changes but the clock) for a bad wrench or step.
         """
         wrench = np.asarray(wrench_body, dtype=float).ravel()
-        if wrench.shape[0] != self.nv or not np.all(np.isfinite(wrench)):
-            return False
-        if not (np.isfinite(dt_s) and dt_s > 0):
+        if (wrench.shape[0] != self.nv or not np.all(np.isfinite(wrench))
+                or not (np.isfinite(dt_s) and dt_s > 0)):  # fmt: skip
+            self.counters.refused_predictions += 1
             return False
         self.time_s += dt_s
         if self._limit is not None:
@@ -240,6 +241,7 @@ class ParameterEkf:
         self._eval()
         v_next = self._out[0]
         if not np.all(np.isfinite(v_next)) or not np.all(np.isfinite(self._out[3])):
+            self.counters.refused_predictions += 1
             return False
         a = self._out[1].reshape(nv, nv, order="F")
         b = self._out[2].reshape(nv, nv, order="F")

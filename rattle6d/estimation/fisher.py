@@ -1,7 +1,8 @@
 r"""Fisher information of the inertial parameters along a trajectory (CasADi).
 
-Paper Sec. II-B: with the noise-free parameter model and Gaussian measurement
-noise :math:`\Sigma`, the FIM over :math:`t_0 .. t_N` is
+Paper eqs. (4)-(5) ("Calculation of Fisher Information"): with the noise-free
+parameter model and Gaussian measurement noise :math:`\Sigma`, the FIM over
+:math:`t_0 .. t_N` is
 
 .. math::
     F = F_{prior} + \sum_{k=1}^{N} S_k^T H^T \Sigma^{-1} H S_k, \qquad

@@ -27,7 +27,7 @@ def run_ekf(robot, sim_settings, prior, duration_s, seed=0, base=None, ekf=None,
         ekf = ParameterEkf(mode, prior, matched_to_simulator(sim_settings, mode,
                                                              base or EkfSettings()))
     sim = TruthSimulator(robot, sim_settings, seed=seed)
-    sim.reset(sim.state)
+    sim.reset(sim.state, time_s=ekf.time_s)  # a filter handed over keeps its clock
     exc = Multisine(AMPLITUDE[mode], seed=seed)
     ekf.update(sim.measure().twist_body)
     k = 0

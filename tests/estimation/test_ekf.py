@@ -76,6 +76,7 @@ def test_nan_missing_and_dropouts_are_skipped(granite_robot, ekf_runner):
     assert ekf.update(np.zeros(5)).status == "missing"
     assert not ekf.predict(np.array([np.nan, 0, 0]), 0.016)
     assert not ekf.predict(np.zeros(3), -1.0)
+    assert ekf.counters.refused_predictions == 2
 
 
 def test_outliers_are_gated_and_counted(granite_robot, ekf_runner):
@@ -101,16 +102,21 @@ def test_payload_release_relearned_after_reinflation(granite_robot, ekf_runner):
     release = replace(granite_robot.spec, attachments=granite_robot.spec.attachments[:1],
                       payload=None)
     settings = SimulatorSettings(payload_changes=(PayloadChange(30.0, release),))
-    ekf, sim, _ = ekf_runner(granite_robot, settings, rough_prior(truth_before), 30.0, seed=5)
-    assert abs(ekf.estimate().parameters.mass_kg / truth_before.mass_kg - 1) < 0.02
-    # the loop is told the payload changed: re-open the covariance and keep filtering
-    ekf.reinflate()
-    # continue on a plant that starts after the change (the released robot)
-    after = sim._robots[1]
-    ekf3, _, _ = ekf_runner(after, SimulatorSettings(), None, 40.0, seed=6, ekf=ekf)
-    truth_after = after.parameters
-    assert abs(ekf3.estimate().parameters.mass_kg / truth_after.mass_kg - 1) < 0.02
-    assert ekf3.counters.reinflations == 1
+    after = None
+    errors = {}
+    for reinflate in (True, False):
+        ekf, sim, _ = ekf_runner(granite_robot, settings, rough_prior(truth_before), 30.0,
+                                 seed=5)
+        assert abs(ekf.estimate().parameters.mass_kg / truth_before.mass_kg - 1) < 0.02
+        if reinflate:  # the loop is told the payload changed
+            ekf.reinflate()
+        # continue on the plant after the change (the released robot)
+        after = sim._robots[1]
+        ekf, _, _ = ekf_runner(after, SimulatorSettings(), None, 20.0, seed=6, ekf=ekf)
+        errors[reinflate] = abs(ekf.estimate().parameters.mass_kg / after.parameters.mass_kg - 1)
+        assert ekf.counters.reinflations == int(reinflate)
+    assert errors[True] < 0.02
+    assert errors[False] > 2 * errors[True]  # without the hook it learns far slower
 
 
 def test_broken_covariance_is_repaired_not_raised(granite_robot):

@@ -185,3 +185,33 @@ def test_bad_settings_are_one_line_errors(granite_robot):
     sim = TruthSimulator(granite_robot)
     with pytest.raises(ScenarioError, match="initial state"):
         sim.reset(np.zeros(4))
+
+
+def test_granite_viscous_friction_decays_velocity(granite_robot):
+    from rattle6d.sim import EnvironmentSettings
+
+    c = 0.5  # N s/m
+    settings = replace(IDEAL, sensors=NOISELESS,
+                       environment=EnvironmentSettings(viscous_friction_Nspm=c))
+    sim = TruthSimulator(granite_robot, settings, seed=0)
+    # along y the friction force at CM0 acts through the CoM (offset along y): no torque
+    sim.reset(np.array([0, 0, 0, 0, 0.05, 0]))
+    sim.step(np.zeros(3), 10.0)
+    m = granite_robot.parameters.mass_kg
+    assert sim.state[4] == pytest.approx(0.05 * np.exp(-c / m * 10.0), rel=1e-3)
+
+
+def test_iss_disturbance_has_the_stationary_std(iss_robot):
+    from rattle6d.sim import EnvironmentSettings
+    from rattle6d.sim.environment import Environment
+
+    env = Environment(EnvironmentSettings(disturbance_force_std_N=0.01,
+                                          disturbance_correlation_s=0.5), "iss",
+                      np.random.default_rng(0))  # fmt: skip
+    env.reset()
+    samples = np.array([env.wrench(np.zeros(6), 0.004) for _ in range(50000)])
+    assert np.std(samples[:, :3]) == pytest.approx(0.01, rel=0.1)
+    np.testing.assert_array_equal(samples[:, 3:], 0.0)
+    lag = int(0.5 / 0.004)
+    corr = np.corrcoef(samples[:-lag, 0], samples[lag:, 0])[0, 1]
+    assert corr == pytest.approx(np.exp(-1), abs=0.1)
