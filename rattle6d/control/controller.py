@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rattle6d.control.blas_threads import SingleBlasThread
 from rattle6d.control.fallback import braking_input, shift_sequence
 from rattle6d.control.result import ControllerStats, ControlStatus, ControlStep
 from rattle6d.control.settings import NmpcSettings
@@ -70,6 +71,9 @@ class TrackingController(abc.ABC):
         self.q_stage = np.tile(q, (self.n, 1))
         self.q_stage[-1] *= w.terminal  # stages 1..N, the last one terminal
         self.r_diag = w.input_diagonal(self.mode)
+        self._blas = SingleBlasThread() if self.settings.single_blas_thread else None
+        if self._blas is not None and not self._blas.active:
+            self._blas = None
         self._checked_theta: np.ndarray | None = None
         self._theta_ok = False
         self.reset()
@@ -114,7 +118,11 @@ class TrackingController(abc.ABC):
         u_guess = shift_sequence(self._plan) if self._plan is not None else u_ref
         u_guess = np.clip(u_guess, -self.u_max, self.u_max)
         try:
-            sol = self._solve(x0, x_ref, u_ref, theta, u_guess)
+            if self._blas is None:
+                sol = self._solve(x0, x_ref, u_ref, theta, u_guess)
+            else:
+                with self._blas:
+                    sol = self._solve(x0, x_ref, u_ref, theta, u_guess)
         except (RuntimeError, ValueError, FloatingPointError, np.linalg.LinAlgError):
             sol = Solution(ControlStatus.SOLVER_FAILED, None, None, 0)
         if sol.status is not ControlStatus.SOLVED:

@@ -73,6 +73,8 @@ class NmpcSettings:
         braking_rate_radps: Angular rate at which it saturates the torque [rad/s].
         compile: Generate C for the stage Functions and compile it with gcc (cached);
             without a compiler the CasADi virtual machine is used.
+        single_blas_thread: Hold OpenBLAS to one thread during each step
+            (:mod:`rattle6d.control.blas_threads`); its previous setting is restored.
     """
 
     horizon_steps: int = 20
@@ -87,6 +89,7 @@ class NmpcSettings:
     braking_speed_mps: float = 0.02
     braking_rate_radps: float = 0.02
     compile: bool = True
+    single_blas_thread: bool = True
 
     def __post_init__(self) -> None:
         if int(self.horizon_steps) != self.horizon_steps or self.horizon_steps < 1:

@@ -52,3 +52,25 @@ def test_settings_from_the_scenario_sections():
     assert s.weights.position == 7.0 and s.weights.terminal == 3.0
     assert s.force_limit_N == (0.85, 0.41, 0.41) and s.torque_limit_Nm == (0.085, 0.041, 0.041)
     assert s.time_budget_s == pytest.approx(0.05)
+
+
+def test_single_blas_thread_is_restored_after_a_step(dynamics, tracking_models):
+    from rattle6d.control import RtiController
+    from rattle6d.control.blas_threads import SingleBlasThread
+
+    limiter = SingleBlasThread()
+    assert limiter.active  # numpy's wheels ship OpenBLAS
+    getters = [get for _, get in limiter._libs]
+    before = [get() for get in getters]
+    seen = []
+
+    class Spy(RtiController):
+        def _solve(self, *args):
+            seen.append([get() for get in getters])
+            return super()._solve(*args)
+
+    ctl = Spy(dynamics["granite"], NmpcSettings(horizon_steps=4), tracking_models["granite"])
+    x = np.zeros(6)
+    assert ctl.step(x, np.zeros((5, 6)), np.zeros((4, 3)), np.r_[31.4, 0, -0.1, 1.0]).ok
+    assert seen == [[1] * len(getters)]
+    assert [get() for get in getters] == before
