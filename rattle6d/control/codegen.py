@@ -46,6 +46,7 @@ def compile_functions(name: str, functions: list[ca.Function]) -> dict[str, ca.F
 
     Raises:
         RuntimeError: gcc failed (the caller falls back to the VM Functions).
+        OSError: No cache directory could be written.
     """
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     for f in functions:
@@ -53,7 +54,11 @@ def compile_functions(name: str, functions: list[ca.Function]) -> dict[str, ca.F
     source = gen.dump()
     key = hashlib.sha256((source + " ".join(CFLAGS) + ca.__version__).encode()).hexdigest()[:16]
     directory = cache_dir()
-    directory.mkdir(parents=True, exist_ok=True)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError:  # read-only home: a per-user temporary cache instead
+        directory = Path(tempfile.gettempdir()) / f"rattle6d-codegen-{os.getuid()}"
+        directory.mkdir(parents=True, exist_ok=True)
     library = directory / f"{name}_{key}.so"
     if not library.exists():
         with tempfile.TemporaryDirectory(dir=directory) as tmp:

@@ -79,7 +79,7 @@ class TrackingModel:
                                         [stage, residual])  # fmt: skip
                 stage, residual = lib["rattle6d_stage"], lib["rattle6d_residual"]
                 self.compiled = True
-            except RuntimeError as err:  # keep the VM Functions
+            except (RuntimeError, OSError) as err:  # keep the VM Functions
                 warnings.warn(f"{err}; using the CasADi VM", RuntimeWarning, stacklevel=2)
         self.stage = stage
         self.residual = residual

@@ -122,3 +122,20 @@ def test_buffered_condenser_equals_reference_condense(mode, dynamics, tracking_m
         h, g = ctl.condenser(a, b, e, r, du_ref)
         np.testing.assert_allclose(h, h_ref, rtol=1e-12, atol=1e-12 * np.abs(h_ref).max())
         np.testing.assert_allclose(g, g_ref, rtol=1e-12, atol=1e-12 * np.abs(g_ref).max())
+
+
+def test_vm_and_compiled_stage_functions_agree(dynamics, tracking_models):
+    from rattle6d.control import TrackingModel
+
+    dyn = dynamics["iss"]
+    compiled = tracking_models["iss"]
+    vm = TrackingModel(dyn, compile=False)
+    assert compiled.compiled and not vm.compiled
+    theta, x0, x_ref, _, u_guess = _problem(dyn, seed=6)
+    pairs = zip(
+        compiled.stage(x0, u_guess[0], theta, DT), vm.stage(x0, u_guess[0], theta, DT), strict=True
+    )
+    for a, b in pairs:
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-12, atol=1e-14)
+    for a, b in zip(compiled.residual(x0, x_ref[1]), vm.residual(x0, x_ref[1]), strict=True):
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-12, atol=1e-14)
