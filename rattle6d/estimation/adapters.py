@@ -14,14 +14,16 @@ from rattle6d.sim.settings import SimulatorSettings
 
 
 def matched_to_simulator(
-    sim: SimulatorSettings, mode: str, base: EkfSettings | None = None
+    sim: SimulatorSettings, base: EkfSettings | None = None, mode: str | None = None
 ) -> EkfSettings:
     """EKF settings whose noise and actuator model are the simulator's nominal ones.
 
     Args:
         sim: The truth simulator's settings (sensor noise, actuator noise, lag, limits).
-        mode: ``"iss"`` or ``"granite"`` (for the wrench layout of the limits).
         base: Settings to start from (estimated set, priors, gate).
+        mode: ``"iss"`` or ``"granite"``: with it the filter also knows the actuator
+            saturation (the wrench layout differs per mode); without it
+            ``base.wrench_limit`` is kept.
     """
     base = base or EkfSettings()
     a, s = sim.actuators, sim.sensors
@@ -34,7 +36,8 @@ def matched_to_simulator(
         multiplicative_noise_std=a.multiplicative_noise_std,
         wrench_noise_correlation_s=1.0 / sim.rate_hz,
         actuator_time_constant_s=a.time_constant_s,
-        wrench_limit=tuple(float(v) for v in wrench_limits(a, mode)),
+        wrench_limit=(base.wrench_limit if mode is None
+                      else tuple(float(v) for v in wrench_limits(a, mode))),
     )
 
 
@@ -75,4 +78,4 @@ def ekf_settings_from_scenario(section, simulator: SimulatorSettings, mode: str)
         random_walk_std=walk,
         chi2_gate=float(section.chi2_gate) if np.isfinite(section.chi2_gate) else 1e300,
     )
-    return matched_to_simulator(simulator, mode, base)
+    return matched_to_simulator(simulator, base, mode=mode)

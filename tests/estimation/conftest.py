@@ -24,8 +24,8 @@ def run_ekf(robot, sim_settings, prior, duration_s, seed=0, base=None, ekf=None,
     """
     mode = robot.mode
     if ekf is None:
-        ekf = ParameterEkf(mode, prior, matched_to_simulator(sim_settings, mode,
-                                                             base or EkfSettings()))
+        settings = matched_to_simulator(sim_settings, base or EkfSettings(), mode=mode)
+        ekf = ParameterEkf(mode, prior, settings)
     sim = TruthSimulator(robot, sim_settings, seed=seed)
     sim.reset(sim.state, time_s=ekf.time_s)  # a filter handed over keeps its clock
     exc = Multisine(AMPLITUDE[mode], seed=seed)

@@ -29,3 +29,17 @@ def test_shipped_scenarios_build_simulator_and_filter():
         for m in ms:
             ekf.step(np.zeros(ekf.nv), 0.016, m.twist_body if m.valid else None)
         assert np.all(np.isfinite(ekf.P))
+
+
+def test_matched_settings_carry_the_simulator_noise_and_limits():
+    from rattle6d.estimation.adapters import matched_to_simulator
+    from rattle6d.estimation.settings import EkfSettings
+    from rattle6d.sim import SimulatorSettings
+
+    sim = SimulatorSettings()
+    s = matched_to_simulator(sim, EkfSettings(estimated=("m",)), mode="granite")
+    assert s.estimated == ("m",)
+    assert s.wrench_limit == (0.85, 0.41, 0.041)
+    assert s.actuator_time_constant_s == sim.actuators.time_constant_s
+    assert s.wrench_noise_correlation_s == 1 / sim.rate_hz
+    assert matched_to_simulator(sim).wrench_limit is None  # no mode: layout unknown
