@@ -1,5 +1,6 @@
 """Collision layer: Coal shapes of robot and world, keep-in walls, edge checks, clearance."""
 
+from rattle6d.collision.build import build_collision_world, center_region
 from rattle6d.collision.edge import check_period_s, is_motion_free, max_step_m, sweep_margin_m
 from rattle6d.collision.keep_in import keep_in_complement
 from rattle6d.collision.robot_volume import (
@@ -18,6 +19,8 @@ __all__ = [
     "CollisionWorld",
     "RobotVolume",
     "box_object",
+    "build_collision_world",
+    "center_region",
     "check_period_s",
     "hull_points",
     "is_motion_free",

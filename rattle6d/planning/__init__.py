@@ -10,6 +10,7 @@ from rattle6d.planning.global_planner import (
     plan_scenario,
     replan,
     rotation_from_quat_xyzw,
+    scenario_collision_world,
     scenario_parts,
 )
 from rattle6d.planning.kinorrt import KinoPlanner, TranslationalBounds, translational_bounds
@@ -25,6 +26,7 @@ __all__ = [
     "replan",
     "resample",
     "rotation_from_quat_xyzw",
+    "scenario_collision_world",
     "scenario_parts",
     "translational_bounds",
 ]

@@ -6,7 +6,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from rattle6d.collision.build import build_collision_world
 from rattle6d.collision.robot_volume import CollisionPartLike
+from rattle6d.collision.world import CollisionWorld
 from rattle6d.planning.global_plan import GlobalPlan
 from rattle6d.planning.kinorrt import KinoPlanner
 from rattle6d.scenario.scenario import Goal, Scenario
@@ -61,6 +63,21 @@ def build_global_planner(scenario: Scenario, parts: Sequence[CollisionPartLike] 
     return KinoPlanner(world, parts, scenario.mode, scenario.limits, scenario.planner, mass_kg,
                        rotation_from_quat_xyzw(scenario.start.attitude_quat_xyzw),
                        z_plane_m=scenario.start.position_m[2])
+
+
+def scenario_collision_world(scenario: Scenario,
+                             parts: Sequence[CollisionPartLike] | None = None, *,
+                             margin_m: float | None = None) -> CollisionWorld:
+    """The scenario's collision world (robot volume held at the start attitude).
+
+    Its :meth:`~rattle6d.collision.world.CollisionWorld.clearance` with a rotation
+    gives the signed distance of the exact robot parts at any pose (local planner).
+    """
+    return build_collision_world(
+        scenario.world, scenario_parts(scenario) if parts is None else parts, scenario.mode,
+        scenario.planner, margin_m=margin_m,
+        rotation_world_body=rotation_from_quat_xyzw(scenario.start.attitude_quat_xyzw),
+        z_plane_m=scenario.start.position_m[2])
 
 
 def plan_scenario(scenario: Scenario, *, seed: int | None = None, planner: str | None = None,

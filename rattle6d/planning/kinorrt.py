@@ -38,6 +38,7 @@ from ompl import base as ob
 from ompl import control as oc
 from ompl import util as ou
 
+from rattle6d.collision.build import center_region
 from rattle6d.collision.edge import (
     check_period_s,
     is_motion_free,
@@ -51,7 +52,7 @@ from rattle6d.planning.connectivity import provably_disconnected
 from rattle6d.planning.global_plan import GlobalPlan, PlanStatus, propagate, resample
 from rattle6d.scenario.scenario import Goal
 from rattle6d.scenario.settings import Limits, PlannerSettings
-from rattle6d.scenario.world import AlignedBox, Obstacle, World
+from rattle6d.scenario.world import Obstacle, World
 
 ou.setLogLevel(ou.LogLevel.LOG_WARN)
 
@@ -127,7 +128,7 @@ class KinoPlanner:
             np.asarray(rotation_world_body, dtype=float)
         self.z_plane_m = float(z_plane_m)
         self.bounds = translational_bounds(limits, self.dim, mass_kg, settings.force_fraction)
-        self.region = self._center_region(world, settings)
+        self.region = center_region(world, settings, mode, self.z_plane_m)
 
         def volume(margin: float):
             return robot_volume(self.parts, mode, settings.attitude_policy, margin,  # type: ignore[arg-type]
@@ -145,16 +146,6 @@ class KinoPlanner:
         self.bare = self.collision.with_volume(volume(0.0))
 
     # -- setup -------------------------------------------------------------------------
-    def _center_region(self, world: World, s: PlannerSettings) -> AlignedBox:
-        if s.bounds_min_m is not None and s.bounds_max_m is not None:
-            lo, hi = list(s.bounds_min_m), list(s.bounds_max_m)
-        else:
-            b = world.keep_in_bounds()
-            lo, hi = list(b.min_m), list(b.max_m)
-        if self.dim == 2:
-            lo[2] = hi[2] = self.z_plane_m
-        return AlignedBox(tuple(lo), tuple(hi))  # type: ignore[arg-type]
-
     def with_changes(self, *, extra_obstacles: Sequence[Obstacle] = (),
                      mass_kg: float | None = None,
                      settings: PlannerSettings | None = None) -> KinoPlanner:

@@ -180,3 +180,21 @@ def test_volume_holds_every_part_of_the_real_robot(iss_robot, granite_robot):
             assert np.all(np.linalg.norm(pts, axis=1) <= anyv.shape.radius + 1e-12)
         else:
             assert np.all(np.hypot(pts[:, 0], pts[:, 1]) <= anyv.shape.radius + 1e-12)
+
+
+def test_exact_parts_clearance_bounds_the_planning_volume():
+    from pathlib import Path
+
+    from rattle6d.planning import scenario_collision_world
+    from rattle6d.scenario import load_scenario
+
+    s = load_scenario(Path(__file__).resolve().parents[2] / "scenarios" / "iss_jpm_cargo.toml")
+    w = scenario_collision_world(s, margin_m=0.0)
+    rng = np.random.default_rng(5)
+    lo, hi = np.asarray(w.center_region.min_m), np.asarray(w.center_region.max_m)
+    for p in rng.uniform(lo, hi, size=(60, 3)):
+        exact = w.clearance(p, np.eye(3)).distance_m
+        assert exact >= w.distance_m(*p) - 1e-9  # the volume holds every part
+    c = w.clearance(s.start.position_m, np.eye(3))
+    gap = np.subtract(c.point_world_m, c.point_robot_m)
+    assert np.linalg.norm(gap) == pytest.approx(c.distance_m, abs=1e-6)
