@@ -192,9 +192,13 @@ def test_exact_parts_clearance_bounds_the_planning_volume():
     w = scenario_collision_world(s, margin_m=0.0)
     rng = np.random.default_rng(5)
     lo, hi = np.asarray(w.center_region.min_m), np.asarray(w.center_region.max_m)
-    for p in rng.uniform(lo, hi, size=(60, 3)):
-        exact = w.clearance(p, np.eye(3)).distance_m
-        assert exact >= w.distance_m(*p) - 1e-9  # the volume holds every part
+    free = 0
+    for p in rng.uniform(lo, hi, size=(80, 3)):
+        d = w.distance_m(*p)
+        if d > 0.0:  # (penetration depths are not ordered by containment)
+            free += 1
+            assert w.clearance(p, np.eye(3)).distance_m >= d - 1e-9  # volume holds the parts
+    assert free >= 10
     c = w.clearance(s.start.position_m, np.eye(3))
     gap = np.subtract(c.point_world_m, c.point_robot_m)
     assert np.linalg.norm(gap) == pytest.approx(c.distance_m, abs=1e-6)
