@@ -47,7 +47,7 @@ def propagate(state: np.ndarray, force_N: np.ndarray, mass_kg: float, t_s: float
     return np.concatenate([p + v * t_s + 0.5 * a * t_s * t_s, v + a * t_s])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class GlobalPlan:
     """A global plan (or the reason there is none).
 
@@ -96,8 +96,7 @@ class GlobalPlan:
     @property
     def dim(self) -> int:
         """Translational dimension (2 granite, 3 ISS)."""
-        return self.controls_N.shape[1] if self.controls_N.ndim == 2 and self.controls_N.size \
-            else self.states.shape[1] // 2 if self.states.size else 0
+        return self.states.shape[1] // 2 if self.states.size else 0
 
     @property
     def duration_s(self) -> float:

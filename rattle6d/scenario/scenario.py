@@ -39,6 +39,10 @@ class StartState:
 class Goal:
     """Goal region of CM0.
 
+    The global planner plans translation only: it uses the position and its
+    tolerance (and the planner's goal speed tolerance); the attitude is for the
+    local planner and the controller.
+
     Attributes:
         position_m: Goal position [m].
         tolerance_m: Accepted distance to it [m].
