@@ -110,7 +110,8 @@ class Table:
         """A list of numbers whose length is one of ``lengths``."""
         value = self._required(name, default)
         if not isinstance(value, list | tuple) or len(value) not in lengths:
-            allowed = " or ".join(str(n) for n in lengths)
+            allowed = (f"{min(lengths)} to {max(lengths)}" if isinstance(lengths, range)
+                       else " or ".join(str(n) for n in lengths))
             raise self.error(name, f"must be a list of {allowed} numbers", value)
         out = []
         for i, item in enumerate(value):
