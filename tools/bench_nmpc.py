@@ -4,10 +4,11 @@
 (rattle6d.sim, default settings: arm servo, actuator lag, sensor noise) with a 20 %
 parameter error in the controller (mass -20 %, CoM x0.8, inertia +20 %). The two
 controllers run side by side, interleaved step by step, each on its own simulator
-with the same seed, so both see the same machine load. Prints median / p99 per step
-and the tracking errors, and writes JSON.
+with the same seed, so both see the same machine load; then the RTI runs once more
+alone (no ipopt between its steps evicting its data from the caches). Prints wall
+and CPU (thread) time per step, median / p99, the tracking errors, and writes JSON.
 
-    /work/venv/bin/python tools/bench_nmpc.py --steps 300 --out bench_nmpc.json
+    /work/venv/bin/python tools/bench_nmpc.py --steps 300 --out tools/out/bench_nmpc.json
 """
 
 from __future__ import annotations
@@ -66,7 +67,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=300)
     parser.add_argument("--horizon", type=int, default=20)
     parser.add_argument("--seed", type=int, default=7)
-    parser.add_argument("--out", default="bench_nmpc.json")
+    parser.add_argument("--out", default="tools/out/bench_nmpc.json")
     parser.add_argument("--no-compile", action="store_true", help="CasADi VM, no gcc")
     args = parser.parse_args()
 
@@ -191,6 +192,7 @@ def main() -> None:
           f"|u_rti - u_ipopt| / u_max max {result['max_input_difference_over_limit']:.2e} "
           f"median {result['median_input_difference_over_limit']:.2e}  "
           f"(load {result['machine']['load_avg_1min']:.2f})")  # fmt: skip
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(result, f, indent=2)
     print(f"wrote {args.out}")

@@ -5,6 +5,7 @@ tracking cost and the input box; the parameter estimate is a runtime input.
 """
 
 from rattle6d.control.controller import ControlInputError, TrackingController
+from rattle6d.control.converged import IpoptController
 from rattle6d.control.fallback import braking_input, shift_sequence
 from rattle6d.control.result import ControllerStats, ControlStatus, ControlStep
 from rattle6d.control.rti import RtiController
@@ -23,6 +24,7 @@ __all__ = [
     "ControlStep",
     "ControllerStats",
     "CostWeights",
+    "IpoptController",
     "NmpcSettings",
     "RtiController",
     "TrackingController",

@@ -37,7 +37,9 @@ class ControlStep:
         fallback: ``None`` when solved, else ``"shifted"`` (previous input sequence
             shifted) or ``"braking"`` (the braking law).
         u_sequence: Input sequence now in force (N, nu); its first row is ``u_body``.
-        x_predicted: Predicted states (N + 1, nx) when solved, else ``None``.
+        x_predicted: Predicted states (N + 1, nx) when solved, else ``None``: the RTI's
+            linearisation rollout (the warm-start inputs from the measured state), or the
+            converged baseline's optimal states.
     """
 
     u_body: np.ndarray

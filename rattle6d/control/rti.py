@@ -89,7 +89,8 @@ class RtiController(TrackingController):
     def reset(self) -> None:
         """Forget the warm start (inputs and QP duals) and the statistics."""
         super().reset()
-        self._z = np.zeros(self.n * self.dynamics.nu) if hasattr(self, "_z") else None
+        if hasattr(self, "_z"):  # the base constructor resets before the QP exists
+            self._z[:] = 0.0
 
     def linearisation(self, x0, u_guess, x_ref, theta):
         """Evaluate the horizon linearisation (numpy views of the bound buffers).
