@@ -20,12 +20,14 @@ import numpy as np
 
 from rattle6d.dynamics import FreeFlyerDynamics
 from rattle6d.estimation.ekf import Estimate, ParameterEkf
-from rattle6d.loop.bridge import ekf_settings, prior_parameters, simulator_settings, start_state
+from rattle6d.estimation.adapters import ekf_settings_from_scenario, prior_from_scenario
+from rattle6d.loop.bridge import start_state
 from rattle6d.loop.local_step import LocalStep
 from rattle6d.loop.reference import tracking_reference
 from rattle6d.model.robot import load_robot
 from rattle6d.planning.global_planner import build_global_planner
 from rattle6d.scenario import Scenario
+from rattle6d.sim.adapters import simulator_settings_from_scenario
 from rattle6d.sim.truth import TruthSimulator
 
 Progress = Callable[[float, str, Estimate], None]
@@ -47,7 +49,9 @@ class LoopTrace:
     local_plans: list[np.ndarray] = field(default_factory=list)
     local_plan_t0_s: list[float] = field(default_factory=list)
     global_plans: list[np.ndarray] = field(default_factory=list)
-    nees: list[float] = field(default_factory=list)
+    sensor_t_s: list[float] = field(default_factory=list)
+    sensor_twist: list[np.ndarray] = field(default_factory=list)
+    sensor_u: list[np.ndarray] = field(default_factory=list)
 
 
 @dataclass
@@ -109,12 +113,15 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
     wall0 = time.perf_counter()
     mode = scenario.mode
     robot = load_robot(scenario.robot)
-    sim_settings = simulator_settings(scenario)
+    sim_settings = simulator_settings_from_scenario(scenario.simulator, scenario.limits,
+                                                    scenario.robot)
     truth = TruthSimulator(robot, sim_settings, seed=seed)
     x0 = start_state(scenario)
     truth.reset(x0)
-    prior = prior_parameters(scenario, robot)
-    ekf = ParameterEkf(mode, prior, ekf_settings(scenario, sim_settings))
+    # what the robot knows of itself before the grasp fills what the guess leaves out
+    prior = prior_from_scenario(scenario.estimator, robot.robot_parameters)
+    ekf = ParameterEkf(mode, prior, ekf_settings_from_scenario(scenario.estimator, sim_settings,
+                                                               mode))
     names = tuple(ekf.names)
     est_index = _named_index(mode, names)
 
@@ -136,7 +143,6 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
     controller = RtiController(dynamics, nmpc_settings_from_scenario(scenario.controller,
                                                                        scenario.limits))
     ctrl_dt = 1.0 / scenario.controller.rate_hz
-    sensor_dt = 1.0 / scenario.simulator.sensor_rate_hz
     lp = scenario.local_planner
     run = scenario.run
     theta_used = ekf.estimate().named.copy()
@@ -148,7 +154,7 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
     x_meas = truth.measure().state
     plan_t0, plan_states, plan_inputs = 0.0, None, None
     k = 0
-    u = np.zeros(dynamics.nu)
+    u = u_prev = np.zeros(dynamics.nu)
     while truth.time_s < run.time_limit_s - 1e-9:
         t = truth.time_s
         # -- world changes: global replan with the latest estimate ------------------------
@@ -194,15 +200,21 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
         counters.nmpc_ms.append(step.solve_time_s * 1e3)
         counters.nmpc_fallbacks += int(bool(step.fallback))
         # -- truth simulation and estimation ---------------------------------------------
+        ekf.predict_to(t, u_prev)  # the previous command acted up to now
         for m in truth.step(u, ctrl_dt):
             twist = m.twist_body if m.valid else None
             if inject is not None and inject("measurement", m.time_s) and twist is not None:
                 twist = np.full_like(twist, np.nan)
-            report = ekf.step(u, sensor_dt, twist)
+            ekf.predict_to(m.time_s, u)
+            report = ekf.update(twist)
             counters.rejected_measurements += int(report.status == "rejected")
             counters.skipped_measurements += int(report.status == "missing")
             if m.valid:
                 x_meas = m.state
+                trace.sensor_t_s.append(m.time_s)
+                trace.sensor_twist.append(m.twist_body.copy())
+                trace.sensor_u.append(u.copy())
+        u_prev = u
         k += 1
         est = ekf.estimate()
         _record(trace, truth, x_meas, u, est, est_index, local.gamma_at(t, est))
@@ -221,7 +233,7 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
         if progress is not None:
             progress(truth.time_s, "info" if local.gamma_at(t, est) > 0 else "track", est)
     est = ekf.estimate()
-    eff = _crlb_efficiency(ekf, local, trace, dynamics)
+    eff = _crlb_efficiency(ekf, prior, truth, trace)
     try:
         nees = float(ekf.nees(truth.parameters))
     except Exception:  # noqa: BLE001 - a consistency figure must never fail a run
@@ -230,10 +242,22 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
                        truth.time_s, names, est, gplan, robot, truth, eff, nees)
 
 
-def _crlb_efficiency(ekf, local, trace, dynamics) -> float:
-    """tr(P_final) / tr(CRLB) of the executed trajectory (nan if unavailable)."""
+def _crlb_efficiency(ekf: ParameterEkf, prior, truth: TruthSimulator, trace: LoopTrace) -> float:
+    """tr(P_final) / tr(posterior CRLB) along the executed trajectory (nan if unavailable).
+
+    The bound runs the filter's Riccati recursion on the measured twists and the
+    commands (Tichavsky's posterior CRLB, :func:`rattle6d.estimation.crlb.posterior_crlb`),
+    so 1 means the filter extracts all the information its noise model allows.
+    """
+    from rattle6d.estimation.crlb import efficiency, posterior_crlb
+
+    if len(trace.sensor_t_s) < 2 or truth.events:
+        return float("nan")  # no data, or the truth changed: no single bound applies
     try:
-        return float(local.crlb_efficiency(ekf, trace))
+        t = np.asarray(trace.sensor_t_s)
+        bound = posterior_crlb(ekf.mode, prior, ekf.settings, np.asarray(trace.sensor_twist),
+                               np.asarray(trace.sensor_u)[1:], np.diff(t), truth.parameters)
+        return efficiency(ekf.estimate().covariance, bound, tuple(ekf.names)).total
     except Exception:  # noqa: BLE001 - an efficiency figure must never fail a run
         return float("nan")
 

@@ -51,6 +51,9 @@ def test_estimates_improve_on_the_prior(short_run, short_scenario):
         assert err < 0.2 * err0, name
         assert s["theta_std"][name] < 0.2 * prior_std[name], name
     assert abs(s["theta_est"]["m"] - s["theta_true"]["m"]) / s["theta_true"]["m"] < 0.02
+    # the filter is efficient against its own posterior CRLB along the executed path
+    assert 0.8 < s["crlb_efficiency"] < 1.3
+    assert s["nees"] is not None and s["nees"] < 20
 
 
 def test_every_output_file_exists_and_parses(short_run):
