@@ -1,5 +1,7 @@
-r"""The RATTLE closed loop (paper Fig. "algo"): global plan, info-aware local plans,
-NMPC tracking, truth simulation and online parameter estimation.
+r"""The RATTLE closed loop (paper Fig. "algo").
+
+Global plan, info-aware local plans, NMPC tracking, truth simulation and
+online parameter estimation.
 
 Time line (all periods from the scenario): the NMPC runs every controller
 period on the latest measurement and the estimate pushed at the last model
@@ -19,8 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rattle6d.dynamics import FreeFlyerDynamics
-from rattle6d.estimation.ekf import Estimate, ParameterEkf
 from rattle6d.estimation.adapters import ekf_settings_from_scenario, prior_from_scenario
+from rattle6d.estimation.ekf import Estimate, ParameterEkf
 from rattle6d.loop.bridge import start_state
 from rattle6d.loop.local_step import LocalStep
 from rattle6d.loop.reference import tracking_reference
@@ -236,7 +238,7 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
     eff = _crlb_efficiency(ekf, prior, truth, trace)
     try:
         nees = float(ekf.nees(truth.parameters))
-    except Exception:  # noqa: BLE001 - a consistency figure must never fail a run
+    except Exception:
         nees = float("nan")
     return LoopOutcome(status, t_goal, trace, counters, time.perf_counter() - wall0,
                        truth.time_s, names, est, gplan, robot, truth, eff, nees)
@@ -258,7 +260,7 @@ def _crlb_efficiency(ekf: ParameterEkf, prior, truth: TruthSimulator, trace: Loo
         bound = posterior_crlb(ekf.mode, prior, ekf.settings, np.asarray(trace.sensor_twist),
                                np.asarray(trace.sensor_u)[1:], np.diff(t), truth.parameters)
         return efficiency(ekf.estimate().covariance, bound, tuple(ekf.names)).total
-    except Exception:  # noqa: BLE001 - an efficiency figure must never fail a run
+    except Exception:
         return float("nan")
 
 
