@@ -121,6 +121,17 @@ def main() -> None:
         cpu_alone.append(time.thread_time() - c0)
         meas = sim.step(step.u_body, settings.dt_s)[-1].state
 
+    # Same-state comparison: the converged solution from states the RTI loop visited,
+    # against the first input the RTI applied there (every 10th step, after 10 steps).
+    same_state = []
+    probe = IpoptController(dyn, baseline_settings, model)
+    for k in range(10, args.steps, 10):
+        probe.reset()
+        xk = runs["rti"]["inputs"][k]
+        ref = probe.step(xk, x_ref[k : k + n + 1], u_ref[k : k + n], theta)
+        if ref.ok:
+            same_state.append(np.max(np.abs(ref.u_body - runs["rti"]["u"][k]) / rti.u_max))
+
     # Breakdown of the RTI step, replayed on the recorded states (same warm-start shape).
     parts = {"linearise": [], "condense": []}
     for k in range(0, args.steps, 3):
@@ -173,6 +184,11 @@ def main() -> None:
     du = np.abs(np.array(runs["rti"]["u"]) - np.array(runs["ipopt"]["u"])) / rti.u_max
     result["max_input_difference_over_limit"] = float(np.max(du))
     result["median_input_difference_over_limit"] = float(np.median(np.max(du, axis=1)))
+    result["max_input_difference_over_limit_after_10_steps"] = float(np.max(du[10:]))
+    result["first_step_input_difference_over_limit"] = float(np.max(du[0]))
+    result["same_state_input_difference_over_limit"] = {
+        "max": float(np.max(same_state)), "median": float(np.median(same_state)),
+        "states": len(same_state)}  # fmt: skip
 
     for name in ("rti", "ipopt"):
         r = result[name]
@@ -186,11 +202,18 @@ def main() -> None:
         f"rti alone wall median {r['median_ms']:.3f} ms  p99 {r['p99_ms']:.3f} ms  "
         f"(cpu median {r['cpu_time']['median_ms']:.3f} p99 {r['cpu_time']['p99_ms']:.3f})"
     )
+    ss = result["same_state_input_difference_over_limit"]
+    print(
+        f"same state: |u0_rti - u0_ipopt| / u_max median {ss['median']:.2e} max {ss['max']:.2e}"
+        f" over {ss['states']} states of the RTI loop"
+    )
     for key, v in result["rti_breakdown"].items():
         print(f"  rti {key:10s} median {v['median_ms']:.3f} ms  p99 {v['p99_ms']:.3f} ms")
     print(f"speedup median {result['speedup_median']:.1f}x  p99 {result['speedup_p99']:.1f}x  "
           f"|u_rti - u_ipopt| / u_max max {result['max_input_difference_over_limit']:.2e} "
-          f"median {result['median_input_difference_over_limit']:.2e}  "
+          f"median {result['median_input_difference_over_limit']:.2e} "
+          f"(first step {result['first_step_input_difference_over_limit']:.2e}, max after 10 "
+          f"steps {result['max_input_difference_over_limit_after_10_steps']:.2e})  "
           f"(load {result['machine']['load_avg_1min']:.2f})")  # fmt: skip
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:

@@ -50,6 +50,8 @@ class TrackingController(abc.ABC):
         model: The shared :class:`TrackingModel` (stage Functions, built once).
         u_max: Symmetric input bound (nu,).
         stats: :class:`ControllerStats` since construction or :meth:`reset`.
+        last_error: Message of the last exception a solver raised (turned into the
+            ``SOLVER_FAILED`` fallback), or ``None``.
     """
 
     def __init__(
@@ -76,6 +78,7 @@ class TrackingController(abc.ABC):
             self._blas = None
         self._checked_theta: np.ndarray | None = None
         self._theta_ok = False
+        self.last_error: str | None = None
         self.reset()
 
     # ---- public ---------------------------------------------------------------------
@@ -123,7 +126,8 @@ class TrackingController(abc.ABC):
             else:
                 with self._blas:
                     sol = self._solve(x0, x_ref, u_ref, theta, u_guess)
-        except (RuntimeError, ValueError, FloatingPointError, np.linalg.LinAlgError):
+        except Exception as err:  # nothing may escape into the control loop
+            self.last_error = f"{type(err).__name__}: {err}"
             sol = Solution(ControlStatus.SOLVER_FAILED, None, None, 0)
         if sol.status is not ControlStatus.SOLVED:
             return self._fallback(sol.status, x0, t0, sol.iterations)

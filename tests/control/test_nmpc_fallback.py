@@ -187,3 +187,16 @@ def test_infeasible_report_falls_back_with_its_status(dynamics, tracking_models)
     assert step.status is ControlStatus.INFEASIBLE and step.fallback == "shifted"
     assert step.qp_iterations == 7
     np.testing.assert_array_equal(step.u_body, good.u_sequence[1])
+
+
+def test_solver_exception_becomes_a_fallback(dynamics, tracking_models):
+    ctl = _controller("granite", dynamics, tracking_models)
+    x_ref, u_ref = _reference("granite", ctl.n)
+
+    def broken(*args):
+        raise TypeError("boom")
+
+    ctl._solve = broken
+    step = ctl.step(_moving("granite"), x_ref, u_ref, THETA["granite"])
+    assert step.status is ControlStatus.SOLVER_FAILED and step.fallback == "braking"
+    assert ctl.last_error == "TypeError: boom"
