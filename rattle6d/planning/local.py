@@ -1,0 +1,352 @@
+r"""Information-aware local planner of RATTLE (paper Sec. III-B, eq. (6)).
+
+Receding-horizon trajectory optimisation from the current state to a global
+waypoint on the current parameter estimate:
+
+.. math::
+    \min_{u}\ \sum_{k<N} \|x_k \ominus x_g\|_Q^2 + \|u_k\|_R^2
+    + w_N \|x_N \ominus x_g\|_Q^2 + \gamma\, \phi\big(F_{prior} + F(x, u)\big)
+
+subject to the discrete dynamics, input bounds, speed and angular-rate limits,
+smooth world constraints (:mod:`rattle6d.planning.local_constraints`) and a
+terminal region, with :math:`F` the Fisher information of the whole estimated
+parameter set over the horizon and :math:`\phi` an A/D/E criterion
+(:mod:`rattle6d.planning.information`). One solver is built per planner; the
+start, waypoint, parameters, prior information, weights and gamma are runtime
+inputs. ``plan`` never raises: a failure returns a :class:`LocalPlan` with its
+status and the best fallback (a gamma = 0 solve, the shifted previous plan, or
+a braking plan).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
+from rattle6d.planning.information import build_criterion_function, criterion_value
+from rattle6d.planning.local_guess import pd_rollout, shifted
+from rattle6d.planning.local_model import InformationModel, vech_numpy
+from rattle6d.planning.local_nlp import BuiltNlp, build_nlp
+from rattle6d.planning.local_settings import LocalPlannerConfig
+
+#: Largest constraint violation accepted in a returned solution (scaled units).
+FEASIBILITY_TOL = 1e-4
+
+
+@dataclass(frozen=True)
+class LocalPlan:
+    """Result of one local replan.
+
+    Attributes:
+        status: ``"solved"``, or why the solve failed: ``"solver_failed"``,
+            ``"infeasible_solution"``, ``"invalid_input"``, ``"error"``.
+        success: The optimiser's own plan was returned (no fallback).
+        states: Planned states (N+1, nx); inputs: planned inputs (N, nu).
+        dt_s: Stage length [s].
+        solve_time_s: Wall time of the call [s] (all solves and fallbacks).
+        iterations: Optimiser iterations of the returned solve (0 for a rollout).
+        information: Fisher information of the plan (planner model, info stages).
+        criterion: :math:`\\phi(F_{prior} + F)` of the plan (NaN if not computable).
+        gamma: Information weight used.
+        fallback_used: ``None``, ``"gamma_zero"``, ``"shifted_previous"``, ``"braking"``
+            or ``"hold"``.
+        solver: Solver name; formulation: ``exact`` / ``linearised``.
+        message: The solver's return status or the reason of the fallback.
+    """
+
+    status: str
+    success: bool
+    states: np.ndarray
+    inputs: np.ndarray
+    dt_s: float
+    solve_time_s: float
+    iterations: int
+    information: np.ndarray
+    criterion: float
+    gamma: float
+    fallback_used: str | None
+    solver: str
+    formulation: str
+    message: str = ""
+
+
+class _InvalidInput(Exception):
+    pass
+
+
+class LocalPlanner:
+    """Information-aware local planner with one built solver (model/data split).
+
+    Args:
+        config: Settings (mode, horizon, weights, limits, solver, formulation).
+        constraints: World constraints in planner coordinates.
+        parameter_map: ``eta -> named`` CasADi Function when the estimator works in
+            other coordinates (e.g. ``rattle6d.estimation`` coordinates); ``None``:
+            ``eta`` are the named parameters (``NAMES_3DOF`` / ``NAMES_6DOF``).
+        parameter_names: Names of ``eta`` (for the default std floors).
+    """
+
+    def __init__(self, config: LocalPlannerConfig, constraints=(),
+                 parameter_map: ca.Function | None = None,
+                 parameter_names: tuple[str, ...] | None = None) -> None:  # fmt: skip
+        self.config = config
+        self.constraints = tuple(constraints)
+        self.dynamics = FreeFlyerDynamics(config.mode, "named")
+        lin, ang = config.measurement_std
+        nlin = 2 if config.mode == "granite" else 3
+        std = np.r_[[lin] * nlin, [ang] * (1 if config.mode == "granite" else 3)]
+        self.formulation = config.resolved_formulation
+        self.model = InformationModel(self.dynamics, std, parameter_map, config.sensitivity,
+                                      config.directions)  # fmt: skip
+        self.parameter_map = parameter_map
+        self.neta = self.model.neta
+        self.std_floor = (config.default_std_floor(parameter_names) if parameter_map is None
+                          or config.std_floor is not None else np.full(self.neta, 1e-3))  # fmt: skip
+        self.relative_weights = (np.ones(self.neta) if config.relative_weights is None
+                                 else np.asarray(config.relative_weights, float))  # fmt: skip
+        if self.std_floor.shape != (self.neta,) or self.relative_weights.shape != (self.neta,):
+            raise ValueError(f"std_floor and relative_weights need {self.neta} entries")
+        self.nlp: BuiltNlp = build_nlp(self.model, config, self.formulation, self.constraints)
+        self.criterion_fn = build_criterion_function(self.neta, config.criterion)
+        self.u_max = np.r_[config.force_bounds(), config.torque_bounds()]
+        self._previous: LocalPlan | None = None
+        self._last_eta: np.ndarray | None = None
+
+    # ---- public -----------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget the previous plan (the next call is a cold start)."""
+        self._previous = None
+
+    def information_weights(self, prior_information: np.ndarray) -> np.ndarray:
+        """Default criterion weights ``relative / max(std_prior, std_floor)^2``."""
+        std = np.sqrt(np.diag(np.linalg.inv(prior_information)))
+        return self.relative_weights / np.maximum(std, self.std_floor) ** 2
+
+    def plan(self, x_start, waypoint, parameters, prior_information, gamma: float,
+             weights=None, warm_start: bool = True) -> LocalPlan:
+        """Plan from ``x_start`` to the waypoint state; never raises.
+
+        Args:
+            x_start: Current state (nx).
+            waypoint: Target state (nx): position, attitude, velocity, rate.
+            parameters: Current estimate ``eta``.
+            prior_information: Estimator's information (inverse covariance), neta^2.
+            gamma: Information weight (>= 0).
+            weights: Criterion weights per parameter (default
+                :meth:`information_weights`).
+            warm_start: Start from the shifted previous plan when there is one.
+
+        Returns:
+            The plan (with its status and fallback, see :class:`LocalPlan`).
+        """
+        t0 = time.perf_counter()
+        try:
+            data = self._check(x_start, waypoint, parameters, prior_information, gamma, weights)
+        except _InvalidInput as err:
+            return self._fallback(np.asarray(x_start, float), "invalid_input", str(err), t0,
+                                  float(gamma) if np.isfinite(gamma) else 0.0)  # fmt: skip
+        try:
+            return self._plan_checked(data, warm_start, t0)
+        except Exception as err:  # never into the loop
+            return self._fallback(data["x_start"], "error", f"{type(err).__name__}: {err}", t0,
+                                  data["gamma"])  # fmt: skip
+
+    # ---- internals --------------------------------------------------------------------
+    def _check(self, x_start, waypoint, parameters, prior_information, gamma, weights) -> dict:
+        nx, ne = self.model.nx, self.neta
+        x_start = np.asarray(x_start, dtype=float).ravel()
+        waypoint = np.asarray(waypoint, dtype=float).ravel()
+        eta = np.asarray(parameters, dtype=float).ravel()
+        prior = np.asarray(prior_information, dtype=float)
+        if x_start.shape != (nx,) or not np.all(np.isfinite(x_start)):
+            raise _InvalidInput(f"x_start must be {nx} finite values")
+        if waypoint.shape != (nx,) or not np.all(np.isfinite(waypoint)):
+            raise _InvalidInput(f"waypoint must be {nx} finite values")
+        if eta.shape != (ne,) or not np.all(np.isfinite(eta)):
+            raise _InvalidInput(f"parameters must be {ne} finite values; got {eta}")
+        named = self._named(eta)
+        if not (named[0] > 0 and np.all(np.isfinite(named))):
+            raise _InvalidInput(f"parameters are not a physical body: {named}")
+        if prior.shape != (ne, ne) or not np.all(np.isfinite(prior)):
+            raise _InvalidInput(f"prior_information must be a finite {ne}x{ne} matrix")
+        prior = 0.5 * (prior + prior.T)
+        try:
+            np.linalg.cholesky(prior)
+        except np.linalg.LinAlgError:
+            raise _InvalidInput("prior_information is not positive definite") from None
+        if not (np.isfinite(gamma) and gamma >= 0):
+            raise _InvalidInput(f"gamma must be finite and >= 0; got {gamma}")
+        w = self.information_weights(prior) if weights is None else np.asarray(weights, float)
+        if w.shape != (ne,) or not np.all(np.isfinite(w)) or np.any(w < 0):
+            raise _InvalidInput(f"weights must be {ne} finite values >= 0")
+        std = np.sqrt(np.diag(np.linalg.inv(prior)))
+        scale = np.maximum(std, self.std_floor)
+        self._last_eta = eta
+        return {"x_start": x_start, "waypoint": waypoint, "eta": eta, "named": named,
+                "prior": prior, "gamma": float(gamma), "weights": w, "scale": scale}  # fmt: skip
+
+    def _named(self, eta: np.ndarray) -> np.ndarray:
+        if self.parameter_map is None:
+            return eta
+        return np.asarray(self.parameter_map(eta)).ravel()
+
+    def _plan_checked(self, data: dict, warm_start: bool, t0: float) -> LocalPlan:
+        cfg = self.config
+        if warm_start and self._previous is not None:
+            prev = self._previous
+            states, inputs, _ = shifted(prev.states, prev.inputs, data["x_start"], self.model)
+        else:
+            states, inputs = pd_rollout(
+                self.model, data["x_start"], data["waypoint"], data["named"], data["eta"],
+                self.u_max, cfg.dt_s, cfg.horizon_steps, 0.8 * cfg.horizon_steps * cfg.dt_s,
+            )  # fmt: skip
+            if cfg.cold_start_gamma_zero and data["gamma"] > 0:
+                sol = self._solve(data, states, inputs, gamma=0.0)
+                if sol["ok"]:
+                    states, inputs = sol["states"], sol["inputs"]
+        sol = self._solve(data, states, inputs, data["gamma"])
+        passes = cfg.linearisation_passes if self.formulation == "linearised" else 1
+        for _ in range(passes - 1):
+            if not sol["ok"]:
+                break
+            sol = self._solve(data, sol["states"], sol["inputs"], data["gamma"])
+        if sol["ok"]:
+            plan = self._result(data, sol, "solved", None, t0)
+            self._previous = plan
+            return plan
+        status = sol["status"]
+        if data["gamma"] > 0:
+            retry = self._solve(data, states, inputs, gamma=0.0)
+            if retry["ok"]:
+                plan = self._result(data, retry, status, "gamma_zero", t0, sol["message"])
+                self._previous = plan
+                return plan
+        return self._fallback(data["x_start"], status, sol["message"], t0, data["gamma"], data)
+
+    def _parameters(self, data: dict, gamma: float, dmat: np.ndarray | None) -> np.ndarray:
+        s = data["scale"]
+        prior_scaled = s[:, None] * data["prior"] * s[None, :]
+        floor = 1e-6 * np.diag(prior_scaled)
+        parts = [data["x_start"], data["waypoint"], data["eta"], s, vech_numpy(prior_scaled),
+                 data["weights"] * s**2, floor, [gamma]]  # fmt: skip
+        if dmat is not None:
+            parts.append(dmat.ravel(order="F"))
+        return np.concatenate([np.atleast_1d(np.asarray(p, float)) for p in parts])
+
+    def _directions(self, data: dict, states, inputs) -> np.ndarray:
+        """Linearisation of the criterion at a reference plan: ``D`` with ``D D^T = -grad``."""
+        _, info = self.model.rollout_information(states, inputs, data["eta"], self.config.dt_s,
+                                                 self.config.info_steps)  # fmt: skip
+        s = data["scale"]
+        m_scaled = s[:, None] * (data["prior"] + info) * s[None, :]
+        _, grad = self.criterion_fn(m_scaled, data["weights"] * s**2,
+                                    1e-6 * np.diag(s[:, None] * data["prior"] * s[None, :]))
+        p_mat = -np.array(grad)
+        lam, vec = np.linalg.eigh(0.5 * (p_mat + p_mat.T))
+        order = np.argsort(lam)[::-1][: self.model.nr]
+        d_scaled = vec[:, order] * np.sqrt(np.maximum(lam[order], 0.0))
+        return s[:, None] * d_scaled
+
+    def _pack(self, data: dict, states, inputs, dmat) -> np.ndarray:
+        nlp, model, cfg = self.nlp, self.model, self.config
+        w0 = np.zeros(nlp.nw)
+        sens, _ = model.rollout_information(states, inputs, data["eta"], cfg.dt_s, cfg.info_steps)
+        s = data["scale"]
+        info = np.zeros((self.neta, self.neta))
+        for k, idx in enumerate(nlp.z_index):
+            w0[idx[: model.nx]] = states[k]
+            if k <= cfg.info_steps:
+                sk = sens[k]
+                if k > 0:
+                    info += sk.T @ (model.info_weight[:, None] * sk)
+                if self.formulation == "exact":
+                    sk_s = sk * s[None, :]
+                    f_s = s[:, None] * info * s[None, :]
+                    w0[idx[model.nx:]] = np.r_[sk_s.ravel(order="F"), vech_numpy(f_s)]
+                else:
+                    w0[idx[model.nx:]] = (sk @ dmat).ravel(order="F")
+        for k, idx in enumerate(nlp.u_index):
+            w0[idx] = np.clip(inputs[k], -self.u_max, self.u_max)
+        return w0
+
+    def _solve(self, data: dict, states, inputs, gamma: float) -> dict:
+        nlp = self.nlp
+        dmat = self._directions(data, states, inputs) if self.formulation == "linearised" else None
+        p = self._parameters(data, gamma, dmat)
+        w0 = self._pack(data, states, inputs, dmat)
+        sol = nlp.solver(x0=w0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+        stats = nlp.solver.stats()
+        w = np.asarray(sol["x"]).ravel()
+        g = np.asarray(sol["g"]).ravel()
+        viol = float(np.max(np.r_[0.0, nlp.lbg - g, g - nlp.ubg])) if g.size else 0.0
+        finite = bool(np.all(np.isfinite(w)))
+        message = str(stats.get("return_status", ""))
+        ok = bool(stats.get("success", False)) and finite and viol <= FEASIBILITY_TOL
+        if ok:
+            status = "solved"
+        elif stats.get("success", False) and finite:
+            status = "infeasible_solution"
+            message += f" (constraint violation {viol:.2e})"
+        else:
+            status = "solver_failed"
+        states_out = np.array([w[idx[: self.model.nx]] for idx in nlp.z_index])
+        inputs_out = np.array([w[idx] for idx in nlp.u_index])
+        return {"ok": ok, "status": status, "message": message, "states": states_out,
+                "inputs": inputs_out, "iterations": int(stats.get("iter_count", -1)),
+                "gamma": gamma}  # fmt: skip
+
+    def _evaluate(self, data: dict | None, states, inputs) -> tuple[np.ndarray, float]:
+        if data is None:
+            return np.full((self.neta, self.neta), np.nan), float("nan")
+        _, info = self.model.rollout_information(states, inputs, data["eta"], self.config.dt_s,
+                                                 self.config.info_steps)  # fmt: skip
+        try:
+            value = criterion_value(data["prior"] + info, data["weights"], self.config.criterion)
+        except Exception:
+            value = float("nan")
+        return info, value
+
+    def _result(self, data, sol, status, fallback, t0, message=None) -> LocalPlan:
+        info, value = self._evaluate(data, sol["states"], sol["inputs"])
+        return LocalPlan(
+            status=status, success=fallback is None, states=sol["states"], inputs=sol["inputs"],
+            dt_s=self.config.dt_s, solve_time_s=time.perf_counter() - t0,
+            iterations=sol["iterations"], information=info, criterion=value, gamma=sol["gamma"],
+            fallback_used=fallback, solver=self.config.solver, formulation=self.formulation,
+            message=sol["message"] if message is None else message,
+        )  # fmt: skip
+
+    def _fallback(self, x_start, status, message, t0, gamma, data=None) -> LocalPlan:
+        """Shifted previous plan, else a braking rollout, else holding the start state."""
+        cfg, n = self.config, self.config.horizon_steps
+        prev = self._previous
+        x_ok = x_start.shape == (self.model.nx,) and np.all(np.isfinite(x_start))
+        if prev is not None:
+            x0 = x_start if x_ok else prev.states[0]
+            states, inputs, _ = shifted(prev.states, prev.inputs, x0, self.model)
+            states[0] = prev.states[min(_closest(prev.states, x0, self.model), n)]
+            kind = "shifted_previous"
+        elif x_ok and self._last_eta is not None:
+            eta = self._last_eta
+            states, inputs = pd_rollout(self.model, x_start, None, self._named(eta), eta,
+                                        self.u_max, cfg.dt_s, n, 1.0)  # fmt: skip
+            kind = "braking"
+        else:
+            x0 = x_start if x_ok else np.zeros(self.model.nx)
+            states, inputs = np.repeat(x0[None, :], n + 1, axis=0), np.zeros((n, self.model.nu))
+            kind = "hold"
+        info, value = self._evaluate(data, states, inputs)
+        return LocalPlan(
+            status=status, success=False, states=states, inputs=inputs, dt_s=cfg.dt_s,
+            solve_time_s=time.perf_counter() - t0, iterations=0, information=info,
+            criterion=value, gamma=gamma, fallback_used=kind, solver=cfg.solver,
+            formulation=self.formulation, message=message,
+        )  # fmt: skip
+
+
+def _closest(states: np.ndarray, x: np.ndarray, model: InformationModel) -> int:
+    return int(np.argmin([np.linalg.norm(model.dynamics.difference(s, x)) for s in states]))

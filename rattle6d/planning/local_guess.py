@@ -1,0 +1,88 @@
+"""Initial guesses of the local planner: braking / PD rollouts and shifted plans."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rattle6d.planning.local_model import InformationModel
+
+
+def _rotation_body_to_world(mode: str, x: np.ndarray) -> np.ndarray:
+    if mode == "granite":
+        c, s = np.cos(x[2]), np.sin(x[2])
+        return np.array([[c, -s], [s, c]])
+    qx, qy, qz, qw = x[3:7] / np.linalg.norm(x[3:7])
+    return np.array([
+        [1 - 2 * (qy**2 + qz**2), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
+        [2 * (qx * qy + qz * qw), 1 - 2 * (qx**2 + qz**2), 2 * (qy * qz - qx * qw)],
+        [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx**2 + qy**2)],
+    ])  # fmt: skip
+
+
+def pd_rollout(model: InformationModel, x_start: np.ndarray, target: np.ndarray | None,
+               named: np.ndarray, eta: np.ndarray, u_max: np.ndarray, dt_s: float,
+               steps: int, period_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Roll out a saturated critically damped PD law toward ``target`` (or brake).
+
+    A dynamically consistent start for the NLP (the straight-line guess sends
+    fatrop into restoration). ``target=None`` brakes to rest in place.
+
+    Args:
+        model: Planner model (its numeric step); named: named parameters (mass and
+            principal inertia set the gains); eta: parameters the step takes.
+        u_max: Input bounds; period_s: natural period of the law [s].
+
+    Returns:
+        ``(states (steps+1, nx), inputs (steps, nu))``.
+    """  # fmt: skip
+    dyn = model.dynamics
+    mode = model.mode
+    omega = 2 * np.pi / period_s
+    mass = named[0]
+    inertia = np.array([named[3]]) if mode == "granite" else np.asarray(named[4:7])
+    lay = dyn.layout
+    x = np.asarray(x_start, dtype=float).copy()
+    states, inputs = [x.copy()], []
+    npos = 2 if mode == "granite" else 3
+    for _ in range(steps):
+        v, w = x[lay.velocity], x[lay.angular_velocity]
+        if target is None:
+            e_pos, e_att = np.zeros(npos), np.zeros(inertia.size)
+            v_ref, w_ref = np.zeros_like(v), np.zeros_like(w)
+            kp = 0.0
+        else:
+            d = dyn.difference(x, target)
+            rot = _rotation_body_to_world(mode, x)
+            e_pos = rot.T @ d[:npos]
+            e_att = d[npos:npos + inertia.size]
+            v_ref, w_ref = target[lay.velocity], target[lay.angular_velocity]
+            kp = omega**2
+        force = mass * (kp * e_pos - 2 * omega * (v - v_ref))
+        torque = inertia * (kp * e_att - 2 * omega * (w - w_ref))
+        u = np.clip(np.r_[force, torque], -u_max, u_max)
+        x = model.dynamics_step(x, u, eta, dt_s)
+        states.append(x.copy())
+        inputs.append(u)
+    return np.array(states), np.array(inputs)
+
+
+def shifted(states: np.ndarray, inputs: np.ndarray, x_start: np.ndarray,
+            model: InformationModel) -> tuple[np.ndarray, np.ndarray, int]:
+    """The previous plan shifted to the stage closest to ``x_start``, padded at the end.
+
+    The closest stage minimises the tangent distance (position and velocity).
+    The end is padded with the last state and zero input; stage 0 is replaced
+    by ``x_start``.
+
+    Returns:
+        ``(states, inputs, shift)``.
+    """  # fmt: skip
+    dyn = model.dynamics
+    dist = [np.linalg.norm(dyn.difference(s, x_start)) for s in states]
+    shift = int(np.argmin(dist))
+    n = inputs.shape[0]
+    new_states = np.vstack([states[shift:], np.repeat(states[-1:], shift, axis=0)])
+    new_inputs = np.vstack([inputs[shift:], np.zeros((shift, inputs.shape[1]))])[:n]
+    new_states = new_states[: n + 1].copy()
+    new_states[0] = x_start
+    return new_states, new_inputs, shift

@@ -1,0 +1,227 @@
+r"""The local planner's stage-structured NLP (paper eq. (6)), built once per formulation.
+
+Multiple shooting on the discrete dynamics with the decision vector ordered by
+stage, :math:`w = [z_0, u_0, z_1, u_1, \dots, z_N]`, and every gap constraint
+written :math:`z_{k+1} - F_k(z_k, u_k)`, so fatrop's structure detection applies.
+Stages ``0..Ni`` carry the augmented state of :mod:`rattle6d.planning.local_model`;
+later stages only ``x``. Runtime parameters (one built solver serves every call):
+
+    p = [x_start, x_waypoint, eta, scale, vech F~_prior, w~, pivot_floor, gamma (, vec D)]
+
+with the exact form in scaled parameters (``F~ = diag(s) F diag(s)``,
+``w~ = w s^2``; every criterion is invariant under that change of variables).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from rattle6d.planning.information import criterion_expr
+from rattle6d.planning.local_model import InformationModel, unvech
+from rattle6d.planning.local_settings import LocalPlannerConfig
+
+
+@dataclass
+class BuiltNlp:
+    """A built solver and the index maps to read its decision vector.
+
+    Attributes:
+        solver: CasADi ``nlpsol`` Function.
+        formulation: ``exact`` or ``linearised``.
+        nw, np_: Sizes of the decision and parameter vectors.
+        z_index: Per stage, indices of ``z_k`` in ``w``; u_index likewise for ``u_k``.
+        lbx, ubx, lbg, ubg: Bounds (numpy).
+        build_time_s: Time spent building [s].
+    """
+
+    solver: ca.Function
+    formulation: str
+    nw: int
+    np_: int
+    z_index: list[np.ndarray]
+    u_index: list[np.ndarray]
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    build_time_s: float
+
+
+def _state_error(mode: str, x, xg, cfg: LocalPlannerConfig):
+    """Weighted squared tracking error of ``x`` to the waypoint ``xg`` (smooth)."""
+    if mode == "granite":
+        dp, dv = x[0:2] - xg[0:2], x[3:6] - xg[3:6]
+        att = 2 * (1 - ca.cos(x[2] - xg[2]))  # ~ dyaw^2
+        return (cfg.position_weight * ca.sumsqr(dp) + cfg.attitude_weight * att
+                + cfg.velocity_weight * ca.sumsqr(dv[0:2])
+                + cfg.angular_velocity_weight * dv[2] ** 2)  # fmt: skip
+    dp = x[0:3] - xg[0:3]
+    att = 4 * (1 - ca.dot(x[3:7], xg[3:7]) ** 2)  # ~ angle^2
+    return (cfg.position_weight * ca.sumsqr(dp) + cfg.attitude_weight * att
+            + cfg.velocity_weight * ca.sumsqr(x[7:10] - xg[7:10])
+            + cfg.angular_velocity_weight * ca.sumsqr(x[10:13] - xg[10:13]))  # fmt: skip
+
+
+def _terminal_region(mode: str, x, xg, cfg: LocalPlannerConfig):
+    """Terminal constraints ``g`` and bounds: box on position, velocity, attitude."""
+    tp, tv = cfg.terminal_position_tol_m, cfg.terminal_velocity_tol_mps
+    tw, ta = cfg.terminal_angular_rate_tol_radps, cfg.terminal_attitude_tol_rad
+    if mode == "granite":
+        g = ca.vertcat(x[0:2] - xg[0:2], x[3:5] - xg[3:5], x[5] - xg[5],
+                       1 - ca.cos(x[2] - xg[2]))  # fmt: skip
+        ub = np.r_[tp, tp, tv, tv, tw, 1 - np.cos(ta)]
+        lb = np.r_[-ub[:5], -np.inf]
+        return g, lb, ub
+    g = ca.vertcat(x[0:3] - xg[0:3], x[7:10] - xg[7:10], x[10:13] - xg[10:13],
+                   1 - ca.dot(x[3:7], xg[3:7]) ** 2)  # fmt: skip
+    ub = np.r_[[tp] * 3, [tv] * 3, [tw] * 3, np.sin(ta / 2) ** 2]
+    lb = np.r_[-ub[:9], -np.inf]
+    return g, lb, ub
+
+
+def _path_constraints(model: InformationModel, x, cfg: LocalPlannerConfig, constraints):
+    """Speed, angular-rate and world constraints of one stage: ``g``, lb, ub."""
+    lay = model.dynamics.layout
+    v, w = x[lay.velocity], x[lay.angular_velocity]
+    pos = x[lay.position]
+    gs = [ca.sumsqr(v) / cfg.velocity_max_mps**2 - 1, ca.sumsqr(w) / cfg.angular_rate_max_radps**2 - 1]
+    lb, ub = [-np.inf, -np.inf], [0.0, 0.0]
+    for c in constraints:
+        e = c.expr(pos)
+        gs.append(e)
+        lb += [0.0] * e.shape[0]
+        ub += [np.inf] * e.shape[0]
+    return ca.vertcat(*gs), np.array(lb), np.array(ub)
+
+
+def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str,
+              constraints=(), solver_name: str | None = None, max_iter: int | None = None,
+              ) -> BuiltNlp:  # fmt: skip
+    """Build the stage-structured NLP and its solver (once).
+
+    Args:
+        model: Stage Functions.
+        cfg: Planner settings.
+        formulation: ``exact`` or ``linearised``.
+        constraints: World constraints (:mod:`rattle6d.planning.local_constraints`).
+        solver_name: Override of ``cfg.solver``; max_iter: of ``cfg.max_iter``.
+    """
+    import time
+
+    t0 = time.perf_counter()
+    mode, nx, nu, ne = model.mode, model.nx, model.nu, model.neta
+    n, ni, dt = cfg.horizon_steps, cfg.info_steps, cfg.dt_s
+    nz = model.nz_exact if formulation == "exact" else model.nz_linearised
+    solver_name = solver_name or cfg.solver
+
+    x_start, x_goal = ca.MX.sym("x_start", nx), ca.MX.sym("x_goal", nx)
+    eta = ca.MX.sym("eta", ne)
+    scale = ca.MX.sym("scale", ne)
+    f_prior_v = ca.MX.sym("f_prior", model.nvech)
+    weights, floor, gamma = ca.MX.sym("w", ne), ca.MX.sym("floor", ne), ca.MX.sym("gamma")
+    params = [x_start, x_goal, eta, scale, f_prior_v, weights, floor, gamma]
+    if formulation == "linearised":
+        dmat = ca.MX.sym("D", ne, model.nr)
+        params.append(ca.vec(dmat))
+    p = ca.vertcat(*params)
+
+    rw = np.r_[[cfg.force_weight] * (2 if mode == "granite" else 3),
+               [cfg.torque_weight] * (1 if mode == "granite" else 3)]  # fmt: skip
+    u_max = np.r_[cfg.force_bounds(), cfg.torque_bounds()]
+    wgt = ca.DM(model.info_weight)
+
+    w_list, lbx, ubx = [], [], []
+    g_list, lbg, ubg, equality = [], [], [], []
+    z_index, u_index = [], []
+    cost = 0
+    offset = 0
+
+    def add_var(sym, lo, hi):
+        nonlocal offset
+        w_list.append(sym)
+        lbx.append(lo)
+        ubx.append(hi)
+        idx = np.arange(offset, offset + sym.shape[0])
+        offset += sym.shape[0]
+        return idx
+
+    def add_g(expr, lo, hi):
+        g_list.append(expr)
+        lbg.append(np.broadcast_to(lo, (expr.shape[0],)))
+        ubg.append(np.broadcast_to(hi, (expr.shape[0],)))
+        equality.extend(bool(a == b) for a, b in zip(np.broadcast_to(lo, (expr.shape[0],)),
+                                                     np.broadcast_to(hi, (expr.shape[0],)),
+                                                     strict=True))  # fmt: skip
+
+    # Variables first, in stage order [z0, u0, z1, ..., zN].
+    zs, us = [], []
+    for k in range(n + 1):
+        size = nz if k <= ni else nx
+        zs.append(ca.MX.sym(f"z{k}", size))
+        z_index.append(add_var(zs[k], np.full(size, -np.inf), np.full(size, np.inf)))
+        if k < n:
+            us.append(ca.MX.sym(f"u{k}", nu))
+            u_index.append(add_var(us[k], -u_max, u_max))
+    # Constraints in fatrop's order: [gap_0, path_0, gap_1, path_1, ..., path_N].
+    for k in range(n + 1):
+        z = zs[k]
+        x = z[:nx]
+        if k < n:
+            u = us[k]
+            if k < ni:
+                if formulation == "exact":
+                    z_next = model.step_exact(z, u, eta, dt, scale)
+                else:
+                    z_next = model.step_linearised(z, u, eta, dt, dmat)
+            else:
+                z_next = model.step(x, u, eta, dt)
+            add_g(zs[k + 1] - z_next, 0.0, 0.0)
+        if k == 0:
+            add_g(z - ca.vertcat(x_start, ca.DM.zeros(z.shape[0] - nx)), 0.0, 0.0)
+        else:
+            gp, lo, hi = _path_constraints(model, x, cfg, constraints)
+            add_g(gp, lo, hi)
+        track = _state_error(mode, x, x_goal, cfg)
+        if k == n:
+            cost += cfg.terminal_weight * track
+            gt, lo, hi = _terminal_region(mode, x, x_goal, cfg)
+            add_g(gt, lo, hi)
+            break
+        cost += track + ca.sum1(ca.DM(rw) * us[k] ** 2)
+        if formulation == "exact" and k == ni:
+            f_acc = unvech(z[nx:][model.nv * ne:], ne)
+            m_post = unvech(f_prior_v, ne) + f_acc
+            cost += gamma * criterion_expr(m_post, weights, cfg.criterion, floor)
+        if formulation == "linearised" and 1 <= k <= ni:
+            sd = ca.reshape(z[nx:], model.nv, model.nr)
+            cost -= gamma * ca.sum2(ca.sum1(wgt * sd**2))
+    if ni == n and formulation == "exact":
+        f_acc = unvech(zs[n][nx:][model.nv * ne:], ne)
+        cost += gamma * criterion_expr(unvech(f_prior_v, ne) + f_acc, weights, cfg.criterion,
+                                       floor)  # fmt: skip
+    if ni == n and formulation == "linearised":
+        sd = ca.reshape(zs[n][nx:], model.nv, model.nr)
+        cost -= gamma * ca.sum2(ca.sum1(wgt * sd**2))
+    nlp = {"x": ca.vertcat(*w_list), "p": p, "f": cost, "g": ca.vertcat(*g_list)}
+    max_iter = max_iter or cfg.max_iter
+    if solver_name == "fatrop":
+        opts = {"structure_detection": "auto", "equality": equality, "expand": cfg.expand,
+                "print_time": False, "fatrop": {"print_level": 0, "max_iter": max_iter,
+                                                "tol": cfg.tol, "mu_init": cfg.mu_init, "bound_push": cfg.bound_push,
+                                                "bound_frac": cfg.bound_push}}  # fmt: skip
+    else:
+        opts = {"expand": cfg.expand, "print_time": False,
+                "ipopt": {"print_level": 0, "max_iter": max_iter, "tol": cfg.tol,
+                          "sb": "yes", "mu_init": cfg.mu_init,
+                          "bound_push": cfg.bound_push, "bound_frac": cfg.bound_push}}  # fmt: skip
+    solver = ca.nlpsol(f"local_{formulation}_{solver_name}", solver_name, nlp, opts)
+    return BuiltNlp(
+        solver=solver, formulation=formulation, nw=offset, np_=p.shape[0],
+        z_index=z_index, u_index=u_index,
+        lbx=np.concatenate(lbx), ubx=np.concatenate(ubx),
+        lbg=np.concatenate(lbg), ubg=np.concatenate(ubg),
+        build_time_s=time.perf_counter() - t0,
+    )  # fmt: skip

@@ -1,0 +1,181 @@
+"""Settings of the information-aware local planner (frozen), and their scenario adapter."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from rattle6d.exceptions import PlanningError
+from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF
+from rattle6d.planning.information import check_criterion
+
+SolverName = Literal["fatrop", "ipopt"]
+#: Floors of the prior std used to normalise the information weights (named params).
+DEFAULT_STD_FLOOR = {"m": 0.1, "cx": 0.005, "cy": 0.005, "cz": 0.005,
+                     "Ixx": 0.005, "Iyy": 0.005, "Izz": 0.005,
+                     "Ixy": 0.002, "Ixz": 0.002, "Iyz": 0.002}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class LocalPlannerConfig:
+    """Everything the local planner is built with (paper eq. (6); FACTS.md figures).
+
+    Attributes:
+        mode: ``"granite"`` (3-DOF) or ``"iss"`` (6-DOF).
+        dt_s: Stage length [s] (authors: 0.3 s).
+        horizon_steps: Number of stages N (authors: 40, i.e. 12 s).
+        info_horizon_steps: Stages that collect information (``None``: N); the
+            sensitivity and information states exist only on those stages.
+        formulation: ``"exact"`` (information accumulator as a stage state),
+            ``"linearised"`` (criterion linearised at the reference plan, re-linearised
+            per replan), or ``"auto"`` (exact on 3-DOF, linearised on 6-DOF).
+        directions: Linearised form: number of parameter directions kept (``None``: all).
+        linearisation_passes: Linearised form: solves per replan, each re-linearised
+            at the previous pass's plan.
+        sensitivity: Sensitivity step, ``"rk4"`` (exact) or ``"euler"`` (cheaper).
+        criterion: ``"A"``, ``"D"`` or ``"E"`` (:mod:`rattle6d.planning.information`).
+        relative_weights: Per-parameter weight of the criterion (estimator order),
+            multiplied by ``1 / max(std_prior, std_floor)^2`` (``None``: ones).
+        std_floor: Floor of the prior std in that normalisation (``None``: defaults
+            for named parameters, 1e-3 otherwise).
+        measurement_std: Twist measurement noise std, linear [m/s] and angular [rad/s].
+        position_weight, attitude_weight, velocity_weight, angular_velocity_weight:
+            Diagonal of Q (per component) on the error to the waypoint.
+        force_weight, torque_weight: Diagonal of R [1/N^2], [1/(N m)^2].
+        terminal_weight: Multiplier of Q at the last stage.
+        force_max_N: Per-axis force bound [N] (2 or 3 values).
+        torque_max_Nm: Per-axis torque bound [N m] (1 or 3 values).
+        velocity_max_mps: Speed bound (norm) [m/s]; angular_rate_max_radps: likewise.
+        terminal_position_tol_m, terminal_velocity_tol_mps, terminal_attitude_tol_rad,
+        terminal_angular_rate_tol_radps: Terminal region half-widths (per axis).
+        solver: ``"fatrop"`` or ``"ipopt"``.
+        max_iter: Iteration cap of one solve; tol: solver tolerance.
+        mu_init, bound_push: Interior-point start (small values act as a warm start;
+            measured on the 3-DOF problem: 1e-3 / 1e-4 gave the fewest iterations).
+        cold_start_gamma_zero: Cold start: solve with gamma = 0 first and start the
+            informative solve from it (the information term is non-convex).
+        expand: Expand the NLP to SX before solving (faster evaluations).
+    """
+
+    mode: str = "granite"
+    dt_s: float = 0.3
+    horizon_steps: int = 40
+    info_horizon_steps: int | None = None
+    formulation: Literal["exact", "linearised", "auto"] = "auto"
+    directions: int | None = None
+    linearisation_passes: int = 1
+    sensitivity: Literal["rk4", "euler"] = "euler"
+    criterion: str = "A"
+    relative_weights: tuple[float, ...] | None = None
+    std_floor: tuple[float, ...] | None = None
+    measurement_std: tuple[float, float] = (0.002, 0.002)
+    position_weight: float = 10.0
+    attitude_weight: float = 1.0
+    velocity_weight: float = 5.0
+    angular_velocity_weight: float = 1.0
+    force_weight: float = 1.0
+    torque_weight: float = 1.0
+    terminal_weight: float = 100.0
+    force_max_N: tuple[float, ...] = (0.4, 0.4, 0.4)
+    torque_max_Nm: tuple[float, ...] = (0.04, 0.04, 0.04)
+    velocity_max_mps: float = 0.2
+    angular_rate_max_radps: float = 0.1745
+    terminal_position_tol_m: float = 0.05
+    terminal_velocity_tol_mps: float = 0.02
+    terminal_attitude_tol_rad: float = 0.1
+    terminal_angular_rate_tol_radps: float = 0.02
+    solver: SolverName = "fatrop"
+    max_iter: int = 200
+    tol: float = 1e-6
+    mu_init: float = 1e-3
+    bound_push: float = 1e-4
+    cold_start_gamma_zero: bool = False
+    expand: bool = True
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("granite", "iss"):
+            raise PlanningError(f"local planner mode {self.mode!r}; allowed: granite, iss")
+        if not (self.dt_s > 0 and self.horizon_steps >= 2):
+            raise PlanningError("local planner needs dt_s > 0 and horizon_steps >= 2")
+        ni = self.info_horizon_steps
+        if ni is not None and not 1 <= ni <= self.horizon_steps:
+            raise PlanningError(
+                f"info_horizon_steps must be in 1..{self.horizon_steps}; got {ni}"
+            )
+        if self.formulation not in ("exact", "linearised", "auto"):
+            raise PlanningError(
+                f"formulation {self.formulation!r}; allowed: exact, linearised, auto"
+            )
+        if self.solver not in ("fatrop", "ipopt"):
+            raise PlanningError(f"local planner solver {self.solver!r}; allowed: fatrop, ipopt")
+        check_criterion(self.criterion)
+        for name in ("velocity_max_mps", "angular_rate_max_radps", "terminal_position_tol_m",
+                     "terminal_velocity_tol_mps", "terminal_attitude_tol_rad",
+                     "terminal_angular_rate_tol_radps"):  # fmt: skip
+            if not getattr(self, name) > 0:
+                raise PlanningError(f"{name} must be > 0; got {getattr(self, name)}")
+        if any(not f > 0 for f in (*self.force_max_N, *self.torque_max_Nm)):
+            raise PlanningError("force_max_N and torque_max_Nm must be > 0")
+
+    @property
+    def resolved_formulation(self) -> str:
+        """``exact`` or ``linearised`` (``auto`` resolved by mode)."""
+        if self.formulation != "auto":
+            return self.formulation
+        return "exact" if self.mode == "granite" else "linearised"
+
+    @property
+    def info_steps(self) -> int:
+        """Number of information stages."""
+        return self.horizon_steps if self.info_horizon_steps is None else self.info_horizon_steps
+
+    def force_bounds(self) -> np.ndarray:
+        """Per-axis force bound as a vector of the mode's size (2 or 3)."""
+        n = 2 if self.mode == "granite" else 3
+        return np.broadcast_to(np.asarray(self.force_max_N, float)[:n], (n,)).copy()
+
+    def torque_bounds(self) -> np.ndarray:
+        """Per-axis torque bound (1 value on granite: tau_z, else 3)."""
+        t = np.asarray(self.torque_max_Nm, float)
+        return t[-1:].copy() if self.mode == "granite" else np.broadcast_to(t, (3,)).copy()
+
+    def default_std_floor(self, names: tuple[str, ...] | None) -> np.ndarray:
+        """Std floor per estimated parameter (named defaults or 1e-3)."""
+        if self.std_floor is not None:
+            return np.asarray(self.std_floor, dtype=float)
+        names = names or (NAMES_3DOF if self.mode == "granite" else NAMES_6DOF)
+        return np.array([DEFAULT_STD_FLOOR.get(n, 1e-3) for n in names])
+
+
+def config_from_scenario(scenario: Any, **overrides: Any) -> LocalPlannerConfig:
+    """Build the planner's config from a parsed ``rattle6d.scenario.Scenario``.
+
+    Reads ``scenario.mode``, ``scenario.local_planner`` (dt, N, weights, criterion,
+    per-parameter info weights by name) and ``scenario.limits`` (actuator and
+    velocity limits). Keyword ``overrides`` replace any field afterwards.
+    """
+    lp, lim = scenario.local_planner, scenario.limits
+    w = lp.weights
+    names = NAMES_3DOF if scenario.mode == "granite" else NAMES_6DOF
+    rel = None
+    if lp.info_weights:
+        unknown = set(lp.info_weights) - set(names)
+        if unknown:
+            raise PlanningError(
+                f"local_planner.info_weights has unknown parameters {sorted(unknown)}; "
+                f"allowed: {', '.join(names)}"
+            )
+        rel = tuple(float(lp.info_weights.get(n, 0.0)) for n in names)
+    fields: dict[str, Any] = {
+        "mode": scenario.mode, "dt_s": lp.dt_s, "horizon_steps": lp.horizon_steps,
+        "criterion": lp.info_criterion, "relative_weights": rel,
+        "position_weight": w.position, "velocity_weight": w.velocity,
+        "attitude_weight": w.attitude, "angular_velocity_weight": w.angular_velocity,
+        "force_weight": w.force, "torque_weight": w.torque, "terminal_weight": w.terminal,
+        "force_max_N": tuple(lim.force_body_N), "torque_max_Nm": tuple(lim.torque_body_Nm),
+        "velocity_max_mps": lim.velocity_mps, "angular_rate_max_radps": lim.angular_rate_radps,
+    }  # fmt: skip
+    fields.update(overrides)
+    return LocalPlannerConfig(**fields)
