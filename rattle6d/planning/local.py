@@ -209,7 +209,7 @@ class LocalPlanner:
                 if sol["ok"]:
                     states, inputs = sol["states"], sol["inputs"]
         sol = self._solve(data, states, inputs, data["gamma"])
-        passes = cfg.linearisation_passes if self.formulation == "linearised" else 1
+        passes = cfg.reference_passes if self.formulation == "projected" else 1
         for _ in range(passes - 1):
             if not sol["ok"]:
                 break
@@ -227,31 +227,35 @@ class LocalPlanner:
                 return plan
         return self._fallback(data["x_start"], status, sol["message"], t0, data["gamma"], data)
 
-    def _parameters(self, data: dict, gamma: float, dmat: np.ndarray | None) -> np.ndarray:
+    def _parameters(self, data: dict, gamma: float, proj) -> np.ndarray:
         s = data["scale"]
         prior_scaled = s[:, None] * data["prior"] * s[None, :]
         floor = 1e-6 * np.diag(prior_scaled)
         parts = [data["x_start"], data["waypoint"], data["eta"], s, vech_numpy(prior_scaled),
                  data["weights"] * s**2, floor, [gamma]]  # fmt: skip
-        if dmat is not None:
-            parts.append(dmat.ravel(order="F"))
+        if proj is not None:
+            parts += [proj[0].ravel(order="F"), proj[1]]
         return np.concatenate([np.atleast_1d(np.asarray(p, float)) for p in parts])
 
-    def _directions(self, data: dict, states, inputs) -> np.ndarray:
-        """Linearisation of the criterion at a reference plan: ``D`` with ``D D^T = -grad``."""
+    def _directions(self, data: dict, states, inputs) -> tuple[np.ndarray, np.ndarray]:
+        r"""Projection at a reference plan: ``(D, mu)`` (projected form).
+
+        :math:`M' = W^{-1/2} \bar M W^{-1/2} = V \mathrm{diag}(\mu) V^T`, keep the ``r``
+        least-informed directions, ``D = W^{-1/2} V_r diag(mu_r)^{-1/2}`` (weights floored at 1e-9 of
+        the largest so that a zero weight gives an almost uninformative-free direction).
+        """
         _, info = self.model.rollout_information(states, inputs, data["eta"], self.config.dt_s,
                                                  self.config.info_steps)  # fmt: skip
-        s = data["scale"]
-        m_scaled = s[:, None] * (data["prior"] + info) * s[None, :]
-        _, grad = self.criterion_fn(m_scaled, data["weights"] * s**2,
-                                    1e-6 * np.diag(s[:, None] * data["prior"] * s[None, :]))
-        p_mat = -np.array(grad)
-        lam, vec = np.linalg.eigh(0.5 * (p_mat + p_mat.T))
-        order = np.argsort(lam)[::-1][: self.model.nr]
-        d_scaled = vec[:, order] * np.sqrt(np.maximum(lam[order], 0.0))
-        return s[:, None] * d_scaled
+        w = np.maximum(data["weights"], 1e-9 * np.max(data["weights"]) + 1e-300)
+        b_inv = 1.0 / np.sqrt(w)
+        m_w = b_inv[:, None] * (data["prior"] + info) * b_inv[None, :]
+        mu, vec = np.linalg.eigh(0.5 * (m_w + m_w.T))
+        order = np.argsort(mu)[: self.model.nr]
+        mu_r = np.maximum(mu[order], 1e-12)
+        # d_i = W^{-1/2} v_i / sqrt(mu_i): the accumulators are relative gains a_i / mu_i.
+        return b_inv[:, None] * vec[:, order] / np.sqrt(mu_r)[None, :], mu_r
 
-    def _pack(self, data: dict, states, inputs, dmat) -> np.ndarray:
+    def _pack(self, data: dict, states, inputs, proj) -> np.ndarray:
         nlp, model, cfg = self.nlp, self.model, self.config
         w0 = np.zeros(nlp.nw)
         sens, _ = model.rollout_information(states, inputs, data["eta"], cfg.dt_s, cfg.info_steps)
@@ -268,16 +272,18 @@ class LocalPlanner:
                     f_s = s[:, None] * info * s[None, :]
                     w0[idx[model.nx:]] = np.r_[sk_s.ravel(order="F"), vech_numpy(f_s)]
                 else:
-                    w0[idx[model.nx:]] = (sk @ dmat).ravel(order="F")
+                    dmat = proj[0]
+                    acc = np.einsum("ij,ik,kj->j", dmat, info, dmat)  # diag(D^T F D)
+                    w0[idx[model.nx:]] = np.r_[(sk @ dmat).ravel(order="F"), acc]
         for k, idx in enumerate(nlp.u_index):
             w0[idx] = np.clip(inputs[k], -self.u_max, self.u_max)
         return w0
 
     def _solve(self, data: dict, states, inputs, gamma: float) -> dict:
         nlp = self.nlp
-        dmat = self._directions(data, states, inputs) if self.formulation == "linearised" else None
-        p = self._parameters(data, gamma, dmat)
-        w0 = self._pack(data, states, inputs, dmat)
+        proj = self._directions(data, states, inputs) if self.formulation == "projected" else None
+        p = self._parameters(data, gamma, proj)
+        w0 = self._pack(data, states, inputs, proj)
         sol = nlp.solver(x0=w0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
         stats = nlp.solver.stats()
         w = np.asarray(sol["x"]).ravel()

@@ -21,11 +21,17 @@ Two stage-state layouts (both stage-structured for fatrop):
   ``s`` (``S~ = S diag(s)``, ``F~ = diag(s) F diag(s)``; with ``s`` the prior std
   the accumulator is the information relative to the prior, O(1..1e3)); the criterion of :math:`F_{prior} + F_N`
   is a cost on the last information stage;
-* ``"linearised"``: ``z = [x, vec(S D)]`` with ``D`` (n x r) a runtime input: the
-  criterion linearised at a reference plan,
-  :math:`\phi(\bar M) + \mathrm{tr}(\nabla\phi(\bar M) (F - \bar F))`, with
-  :math:`-\nabla\phi = D D^T \succeq 0`, is a sum of stage costs
-  :math:`-\|\Sigma^{-1/2} S_k D\|^2` (no accumulator; ``r`` directions).
+* ``"projected"``: ``z = [x, vec(S D), a]`` with ``D = [d_1 .. d_r]`` (n x r) a
+  runtime input and one scalar accumulator :math:`a_i = \sum_k
+  \|\Sigma^{-1/2} S_k d_i\|^2` per direction. The directions diagonalise the
+  weighted reference posterior :math:`M' = W^{-1/2} \bar M W^{-1/2} = V
+  \mathrm{diag}(\mu) V^T` (``d_i = W^{-1/2} v_i``, computed at a reference plan and
+  re-computed every replan); the criterion is evaluated on
+  :math:`\mathrm{diag}(\mu + a)`, which has the exact value at the reference and
+  the exact gradient along each direction, and keeps the saturation
+  (diminishing returns) of the true criterion, unlike a linear surrogate.
+  ``r`` directions (the least informed) cost ``r (nv + 1)`` stage states instead
+  of ``n nv + n (n + 1) / 2``.
 """
 
 from __future__ import annotations
@@ -35,10 +41,11 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
+from rattle6d.dynamics import rigid_body as rb
 from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
 from rattle6d.estimation.twist_model import twist_rate_expr
 
-Formulation = Literal["exact", "linearised"]
+Formulation = Literal["exact", "projected"]
 SensitivityStep = Literal["rk4", "euler"]
 
 
@@ -73,6 +80,35 @@ def unvech_numpy(vec: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
+def state_rate_expr(mode: str, x, u, named):
+    """State derivative with the closed-form twist rate (same model as FreeFlyerDynamics.f).
+
+    About 10x smaller an expression than the spatial-inertia solve, which matters
+    for the planner's exact Hessians (the tests prove the two steps equal).
+    """
+    if mode == "granite":
+        yaw, v3 = x[2], x[3:6]
+        c, s = ca.cos(yaw), ca.sin(yaw)
+        p_dot = ca.vertcat(c * v3[0] - s * v3[1], s * v3[0] + c * v3[1])
+        return ca.vertcat(p_dot, v3[2], twist_rate_expr(mode, v3, u, named))
+    q, v = x[3:7], x[7:13]
+    p_dot = rb.quaternion_to_rotation(q / ca.norm_2(q)) @ v[0:3]
+    return ca.vertcat(p_dot, rb.quaternion_rate(q, v[3:6]), twist_rate_expr(mode, v, u, named))
+
+
+def state_step_expr(mode: str, x, u, named, dt):
+    """RK4 step of :func:`state_rate_expr`, quaternion renormalised (as FreeFlyerDynamics)."""
+    k1 = state_rate_expr(mode, x, u, named)
+    k2 = state_rate_expr(mode, x + dt / 2 * k1, u, named)
+    k3 = state_rate_expr(mode, x + dt / 2 * k2, u, named)
+    k4 = state_rate_expr(mode, x + dt * k3, u, named)
+    x_next = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    if mode == "iss":
+        q = x_next[3:7]
+        x_next = ca.vertcat(x_next[0:3], q / ca.norm_2(q), x_next[7:13])
+    return x_next
+
+
 class InformationModel:
     """Stage Functions of the planner: plain and augmented steps, built once.
 
@@ -82,13 +118,13 @@ class InformationModel:
         parameter_map: ``eta -> named`` CasADi Function (the estimator's
             coordinates); ``None``: ``eta`` are the named parameters.
         sensitivity: ``"rk4"`` (exact for the RK4 twist step) or ``"euler"``.
-        directions: Number ``r`` of directions of the linearised layout.
+        directions: Number ``r`` of directions of the projected layout.
 
     Attributes:
         nx, nu, nv, neta, nvech: Sizes; ``velocity``: slice of the twist in ``x``.
         step: ``(x, u, eta, dt) -> x_next``.
         step_exact: ``(z, u, eta, dt, scale) -> z_next`` (``"exact"`` layout).
-        step_linearised: ``(z, u, eta, dt, D) -> z_next``.
+        step_projected: ``(z, u, eta, dt, D) -> z_next`` (``"projected"`` layout).
         sensitivity_step: ``(v, u, eta, dt, S) -> S_next`` numeric rollouts use.
         info_weight: ``Sigma^{-1}`` as a numpy vector.
     """
@@ -113,7 +149,7 @@ class InformationModel:
             raise ValueError(f"measurement_std must be {self.nv} values > 0; got {std}")
         self.info_weight = 1.0 / std**2
         self.nz_exact = self.nx + self.nv * self.neta + self.nvech
-        self.nz_linearised = self.nx + self.nv * self.nr
+        self.nz_projected = self.nx + (self.nv + 1) * self.nr
 
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
@@ -142,10 +178,8 @@ class InformationModel:
         s_next = a_mat @ s_sym + g_mat
         self.sensitivity_step = ca.Function("sensitivity_step", [v, u, eta, dt, s_sym],
                                             [ca.densify(s_next)])  # fmt: skip
-        named_sym = ca.SX.sym("named", dynamics.ntheta)
-        x_next_named = dynamics.step(x, u, named_sym, dt)
         self.step = ca.Function("step", [x, u, eta, dt],
-                                [ca.substitute(x_next_named, named_sym, named)])  # fmt: skip
+                                [state_step_expr(mode, x, u, named, dt)])  # fmt: skip
         x_next = self.step(x, u, eta, dt)
         wgt = ca.DM(self.info_weight)
 
@@ -161,16 +195,18 @@ class InformationModel:
         self.step_exact = ca.Function("step_exact", [z, u, eta, dt, scale],
                                       [ca.vertcat(ca.substitute(x_next, x, z[:self.nx]),
                                                   ca.vec(s_n), f_n)])  # fmt: skip
-        # linearised layout
-        zl = ca.SX.sym("z", self.nz_linearised)
+        # projected layout: S D (nv x r) and one accumulator per direction
+        zl = ca.SX.sym("z", self.nz_projected)
         dmat = ca.SX.sym("D", self.neta, self.nr)
-        sd_k = ca.reshape(zl[self.nx:], self.nv, self.nr)
+        sd_k = ca.reshape(zl[self.nx:self.nx + self.nv * self.nr], self.nv, self.nr)
+        acc_k = zl[self.nx + self.nv * self.nr:]
         a_l = ca.substitute(a_mat, v, zl[self.velocity])
         g_l = ca.substitute(g_mat, v, zl[self.velocity])
         sd_n = a_l @ sd_k + g_l @ dmat
-        self.step_linearised = ca.Function(
-            "step_linearised", [zl, u, eta, dt, dmat],
-            [ca.vertcat(ca.substitute(x_next, x, zl[:self.nx]), ca.vec(sd_n))],
+        acc_n = acc_k + ca.sum1(wgt * sd_n**2).T
+        self.step_projected = ca.Function(
+            "step_projected", [zl, u, eta, dt, dmat],
+            [ca.vertcat(ca.substitute(x_next, x, zl[:self.nx]), ca.vec(sd_n), acc_n)],
         )  # fmt: skip
 
     def rollout_information(self, states: np.ndarray, inputs: np.ndarray, eta: np.ndarray,

@@ -6,7 +6,7 @@ written :math:`z_{k+1} - F_k(z_k, u_k)`, so fatrop's structure detection applies
 Stages ``0..Ni`` carry the augmented state of :mod:`rattle6d.planning.local_model`;
 later stages only ``x``. Runtime parameters (one built solver serves every call):
 
-    p = [x_start, x_waypoint, eta, scale, vech F~_prior, w~, pivot_floor, gamma (, vec D)]
+    p = [x_start, x_waypoint, eta, scale, vech F~_prior, w~, pivot_floor, gamma (, vec D, mu)]
 
 with the exact form in scaled parameters (``F~ = diag(s) F diag(s)``,
 ``w~ = w s^2``; every criterion is invariant under that change of variables).
@@ -30,7 +30,7 @@ class BuiltNlp:
 
     Attributes:
         solver: CasADi ``nlpsol`` Function.
-        formulation: ``exact`` or ``linearised``.
+        formulation: ``exact`` or ``projected``.
         nw, np_: Sizes of the decision and parameter vectors.
         z_index: Per stage, indices of ``z_k`` in ``w``; u_index likewise for ``u_k``.
         lbx, ubx, lbg, ubg: Bounds (numpy).
@@ -97,6 +97,17 @@ def _path_constraints(model: InformationModel, x, cfg: LocalPlannerConfig, const
     return ca.vertcat(*gs), np.array(lb), np.array(ub)
 
 
+def _information_cost(model, cfg, formulation, z, f_prior_v, weights, floor, mu):
+    """Criterion at the last information stage (exact or projected form)."""
+    nx, ne = model.nx, model.neta
+    if formulation == "exact":
+        f_acc = unvech(z[nx:][model.nv * ne:], ne)
+        return criterion_expr(unvech(f_prior_v, ne) + f_acc, weights, cfg.criterion, floor)
+    gain = z[nx + model.nv * model.nr:]  # relative information gain a_i / mu_i
+    return criterion_expr(ca.diag(mu * (1 + gain)), ca.DM.ones(model.nr), cfg.criterion,
+                          1e-6 * mu)  # fmt: skip
+
+
 def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str,
               constraints=(), solver_name: str | None = None, max_iter: int | None = None,
               ) -> BuiltNlp:  # fmt: skip
@@ -105,7 +116,7 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
     Args:
         model: Stage Functions.
         cfg: Planner settings.
-        formulation: ``exact`` or ``linearised``.
+        formulation: ``exact`` or ``projected``.
         constraints: World constraints (:mod:`rattle6d.planning.local_constraints`).
         solver_name: Override of ``cfg.solver``; max_iter: of ``cfg.max_iter``.
     """
@@ -114,7 +125,7 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
     t0 = time.perf_counter()
     mode, nx, nu, ne = model.mode, model.nx, model.nu, model.neta
     n, ni, dt = cfg.horizon_steps, cfg.info_steps, cfg.dt_s
-    nz = model.nz_exact if formulation == "exact" else model.nz_linearised
+    nz = model.nz_exact if formulation == "exact" else model.nz_projected
     solver_name = solver_name or cfg.solver
 
     x_start, x_goal = ca.MX.sym("x_start", nx), ca.MX.sym("x_goal", nx)
@@ -123,15 +134,16 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
     f_prior_v = ca.MX.sym("f_prior", model.nvech)
     weights, floor, gamma = ca.MX.sym("w", ne), ca.MX.sym("floor", ne), ca.MX.sym("gamma")
     params = [x_start, x_goal, eta, scale, f_prior_v, weights, floor, gamma]
-    if formulation == "linearised":
+    mu = None
+    if formulation == "projected":
         dmat = ca.MX.sym("D", ne, model.nr)
-        params.append(ca.vec(dmat))
+        mu = ca.MX.sym("mu", model.nr)
+        params += [ca.vec(dmat), mu]
     p = ca.vertcat(*params)
 
     rw = np.r_[[cfg.force_weight] * (2 if mode == "granite" else 3),
                [cfg.torque_weight] * (1 if mode == "granite" else 3)]  # fmt: skip
     u_max = np.r_[cfg.force_bounds(), cfg.torque_bounds()]
-    wgt = ca.DM(model.info_weight)
 
     w_list, lbx, ubx = [], [], []
     g_list, lbg, ubg, equality = [], [], [], []
@@ -175,7 +187,7 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
                 if formulation == "exact":
                     z_next = model.step_exact(z, u, eta, dt, scale)
                 else:
-                    z_next = model.step_linearised(z, u, eta, dt, dmat)
+                    z_next = model.step_projected(z, u, eta, dt, dmat)
             else:
                 z_next = model.step(x, u, eta, dt)
             add_g(zs[k + 1] - z_next, 0.0, 0.0)
@@ -191,20 +203,12 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
             add_g(gt, lo, hi)
             break
         cost += track + ca.sum1(ca.DM(rw) * us[k] ** 2)
-        if formulation == "exact" and k == ni:
-            f_acc = unvech(z[nx:][model.nv * ne:], ne)
-            m_post = unvech(f_prior_v, ne) + f_acc
-            cost += gamma * criterion_expr(m_post, weights, cfg.criterion, floor)
-        if formulation == "linearised" and 1 <= k <= ni:
-            sd = ca.reshape(z[nx:], model.nv, model.nr)
-            cost -= gamma * ca.sum2(ca.sum1(wgt * sd**2))
-    if ni == n and formulation == "exact":
-        f_acc = unvech(zs[n][nx:][model.nv * ne:], ne)
-        cost += gamma * criterion_expr(unvech(f_prior_v, ne) + f_acc, weights, cfg.criterion,
-                                       floor)  # fmt: skip
-    if ni == n and formulation == "linearised":
-        sd = ca.reshape(zs[n][nx:], model.nv, model.nr)
-        cost -= gamma * ca.sum2(ca.sum1(wgt * sd**2))
+        if k == ni:
+            cost += gamma * _information_cost(model, cfg, formulation, z, f_prior_v, weights,
+                                              floor, mu)  # fmt: skip
+    if ni == n:
+        cost += gamma * _information_cost(model, cfg, formulation, zs[n], f_prior_v, weights,
+                                          floor, mu)  # fmt: skip
     nlp = {"x": ca.vertcat(*w_list), "p": p, "f": cost, "g": ca.vertcat(*g_list)}
     max_iter = max_iter or cfg.max_iter
     if solver_name == "fatrop":

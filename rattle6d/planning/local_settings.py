@@ -7,7 +7,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from rattle6d.exceptions import PlanningError
+from rattle6d.exceptions import ParameterError, PlanningError
 from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF
 from rattle6d.planning.information import check_criterion
 
@@ -28,12 +28,14 @@ class LocalPlannerConfig:
         horizon_steps: Number of stages N (authors: 40, i.e. 12 s).
         info_horizon_steps: Stages that collect information (``None``: N); the
             sensitivity and information states exist only on those stages.
-        formulation: ``"exact"`` (information accumulator as a stage state),
-            ``"linearised"`` (criterion linearised at the reference plan, re-linearised
-            per replan), or ``"auto"`` (exact on 3-DOF, linearised on 6-DOF).
-        directions: Linearised form: number of parameter directions kept (``None``: all).
-        linearisation_passes: Linearised form: solves per replan, each re-linearised
-            at the previous pass's plan.
+        formulation: ``"exact"`` (full information accumulator as a stage state),
+            ``"projected"`` (criterion on the reference posterior's weighted eigenbasis,
+            one accumulator per direction, re-computed each replan; see
+            :mod:`rattle6d.planning.local_model`), or ``"auto"`` (exact on 3-DOF,
+            projected on 6-DOF).
+        directions: Projected form: number of directions kept (``None``: all).
+        reference_passes: Projected form: solves per replan, each re-projecting at
+            the previous pass's plan.
         sensitivity: Sensitivity step, ``"rk4"`` (exact) or ``"euler"`` (cheaper).
         criterion: ``"A"``, ``"D"`` or ``"E"`` (:mod:`rattle6d.planning.information`).
         relative_weights: Per-parameter weight of the criterion (estimator order),
@@ -63,9 +65,9 @@ class LocalPlannerConfig:
     dt_s: float = 0.3
     horizon_steps: int = 40
     info_horizon_steps: int | None = None
-    formulation: Literal["exact", "linearised", "auto"] = "auto"
+    formulation: Literal["exact", "projected", "auto"] = "auto"
     directions: int | None = None
-    linearisation_passes: int = 1
+    reference_passes: int = 1
     sensitivity: Literal["rk4", "euler"] = "euler"
     criterion: str = "A"
     relative_weights: tuple[float, ...] | None = None
@@ -104,13 +106,16 @@ class LocalPlannerConfig:
             raise PlanningError(
                 f"info_horizon_steps must be in 1..{self.horizon_steps}; got {ni}"
             )
-        if self.formulation not in ("exact", "linearised", "auto"):
+        if self.formulation not in ("exact", "projected", "auto"):
             raise PlanningError(
-                f"formulation {self.formulation!r}; allowed: exact, linearised, auto"
+                f"formulation {self.formulation!r}; allowed: exact, projected, auto"
             )
         if self.solver not in ("fatrop", "ipopt"):
             raise PlanningError(f"local planner solver {self.solver!r}; allowed: fatrop, ipopt")
-        check_criterion(self.criterion)
+        try:
+            check_criterion(self.criterion)
+        except ParameterError as err:
+            raise PlanningError(str(err)) from None
         for name in ("velocity_max_mps", "angular_rate_max_radps", "terminal_position_tol_m",
                      "terminal_velocity_tol_mps", "terminal_attitude_tol_rad",
                      "terminal_angular_rate_tol_radps"):  # fmt: skip
@@ -121,10 +126,10 @@ class LocalPlannerConfig:
 
     @property
     def resolved_formulation(self) -> str:
-        """``exact`` or ``linearised`` (``auto`` resolved by mode)."""
+        """``exact`` or ``projected`` (``auto`` resolved by mode)."""
         if self.formulation != "auto":
             return self.formulation
-        return "exact" if self.mode == "granite" else "linearised"
+        return "exact" if self.mode == "granite" else "projected"
 
     @property
     def info_steps(self) -> int:

@@ -1,0 +1,230 @@
+"""Information-aware local planner: information gain, feasibility through Pinocchio, fallbacks."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
+from rattle6d.estimation.coordinates import ParameterCoordinates
+from rattle6d.estimation.fisher import FisherModel, fisher_information
+from rattle6d.model.parameters import InertialParameters
+from rattle6d.model.robot import rigid_body_model
+from rattle6d.planning.information import criterion_value
+from rattle6d.planning.local import LocalPlanner
+from rattle6d.planning.local_constraints import BoxKeepIn, sphere_keep_out
+from rattle6d.planning.local_settings import LocalPlannerConfig
+
+TWIST_STD = (0.002, 0.002)
+GRANITE_BODY = InertialParameters(31.368, [0.0, -0.1147, 0.0], np.diag([0.9, 0.9, 0.9818]))
+ISS_BODY = InertialParameters(15.27, [0.01, -0.02, 0.03],
+                              [[0.30, 0.01, -0.01], [0.01, 0.35, 0.005], [-0.01, 0.005, 0.32]])
+
+
+# ---- independent re-simulation through Pinocchio's ABA --------------------------------------
+def _pin_rate(mode, model, data, x, u):
+    if mode == "granite":
+        q = np.array([x[0], x[1], np.cos(x[2]), np.sin(x[2])])
+        v = x[3:6]
+        a = pin.aba(model, data, q, v, u)
+        c, s = np.cos(x[2]), np.sin(x[2])
+        return np.r_[c * v[0] - s * v[1], s * v[0] + c * v[1], v[2], a]
+    quat = x[3:7] / np.linalg.norm(x[3:7])
+    q = np.r_[x[0:3], quat]
+    v = x[7:13]
+    a = pin.aba(model, data, q, v, u)
+    rot = pin.Quaternion(quat[3], *quat[:3]).toRotationMatrix()
+    qv, qw, w = x[3:6], x[6], v[3:6]
+    q_dot = 0.5 * np.r_[qw * w + np.cross(qv, w), -qv @ w]
+    return np.r_[rot @ v[:3], q_dot, a]
+
+
+def simulate_pinocchio(mode, body, x0, inputs, dt):
+    """RK4 of the state with pin.aba on a one-body model carrying ``body``."""
+    model = rigid_body_model(mode, body)
+    data = model.createData()
+    x = np.asarray(x0, float).copy()
+    out = [x.copy()]
+    for u in inputs:
+        k1 = _pin_rate(mode, model, data, x, u)
+        k2 = _pin_rate(mode, model, data, x + dt / 2 * k1, u)
+        k3 = _pin_rate(mode, model, data, x + dt / 2 * k2, u)
+        k4 = _pin_rate(mode, model, data, x + dt * k3, u)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if mode == "iss":
+            x[3:7] /= np.linalg.norm(x[3:7])
+        out.append(x.copy())
+    return np.array(out)
+
+
+def twists(mode, states):
+    return states[:, 7:13] if mode == "iss" else states[:, 3:6]
+
+
+def check_feasible(planner, plan, states_pin, waypoint):
+    """Every constraint on the Pinocchio re-simulation of the planned inputs."""
+    cfg = planner.config
+    lay = planner.dynamics.layout
+    u_max = planner.u_max
+    assert np.all(np.abs(plan.inputs) <= u_max * (1 + 1e-6) + 1e-9)
+    np.testing.assert_allclose(states_pin, plan.states, atol=2e-6)
+    for x in states_pin[1:]:
+        assert np.linalg.norm(x[lay.velocity]) <= cfg.velocity_max_mps * (1 + 1e-4)
+        assert np.linalg.norm(x[lay.angular_velocity]) <= cfg.angular_rate_max_radps * (1 + 1e-4)
+        for c in planner.constraints:
+            assert c.value(x[lay.position]) >= -1e-4
+    x_end = states_pin[-1]
+    d = planner.dynamics.difference(waypoint, x_end)
+    npos = len(range(*lay.position.indices(99)))
+    assert np.all(np.abs(d[:npos]) <= cfg.terminal_position_tol_m + 1e-4)
+    assert np.all(np.abs(x_end[lay.velocity] - waypoint[lay.velocity])
+                  <= cfg.terminal_velocity_tol_mps + 1e-4)
+    assert np.all(np.abs(x_end[lay.angular_velocity] - waypoint[lay.angular_velocity])
+                  <= cfg.terminal_angular_rate_tol_radps + 1e-4)
+
+
+# ---- granite (3-DOF) fixtures ---------------------------------------------------------------
+@pytest.fixture(scope="module")
+def granite_coords():
+    return ParameterCoordinates("granite", ("m", "cx", "cy", "Izz"), GRANITE_BODY)
+
+
+@pytest.fixture(scope="module")
+def granite_prior(granite_coords):
+    std = np.array([0.1, 0.02, 0.02, 0.2])  # log m, cx [m], cy [m], log Izz
+    return granite_coords.from_parameters(GRANITE_BODY), np.diag(1 / std**2), 1 / std**2
+
+
+@pytest.fixture(scope="module")
+def granite_planner(granite_coords):
+    cfg = LocalPlannerConfig(mode="granite", measurement_std=TWIST_STD)
+    constraints = [sphere_keep_out([0.15, 0.1], 0.04), BoxKeepIn([-0.8, -0.8], [0.8, 0.8])]
+    return LocalPlanner(cfg, constraints, parameter_map=granite_coords.to_named_fn)
+
+
+START = np.zeros(6)
+WAYPOINT = np.array([0.3, 0.2, 0.0, 0.0, 0.0, 0.0])
+
+
+def test_planner_step_equals_free_flyer_dynamics():
+    rng = np.random.default_rng(0)
+    for mode, body in (("granite", GRANITE_BODY), ("iss", ISS_BODY)):
+        cfg = LocalPlannerConfig(mode=mode, horizon_steps=3)
+        planner_model = LocalPlanner(cfg).model
+        dyn = FreeFlyerDynamics(mode, "named")
+        theta = body.planar() if mode == "granite" else body.named()
+        for _ in range(3):
+            x = rng.normal(size=dyn.nx) * 0.2
+            if mode == "iss":
+                x[3:7] /= np.linalg.norm(x[3:7])
+            u = rng.normal(size=dyn.nu) * 0.3
+            np.testing.assert_allclose(planner_model.dynamics_step(x, u, theta, 0.3),
+                                       dyn.step_numeric(x, u, theta, 0.3), atol=1e-12)
+
+
+def test_planner_fim_matches_estimation_fisher(granite_planner, granite_coords, granite_prior):
+    """The planner's own (RK4-sensitivity) FIM equals #4's FisherModel along a plan."""
+    eta, prior, w = granite_prior
+    plan = granite_planner.plan(START, WAYPOINT, eta, prior, gamma=0.0, weights=w,
+                                warm_start=False)
+    assert plan.success
+    fisher = FisherModel(granite_coords, TWIST_STD)
+    f_ref = fisher_information(fisher, twists("granite", plan.states).T, plan.inputs.T, eta,
+                               plan.dt_s)
+    # default sensitivity step is explicit Euler (cheaper): close to RK4, not equal
+    cfg_rk4 = LocalPlannerConfig(mode="granite", measurement_std=TWIST_STD, sensitivity="rk4",
+                                 horizon_steps=3)
+    rk4 = LocalPlanner(cfg_rk4, parameter_map=granite_coords.to_named_fn).model
+    _, f_rk4 = rk4.rollout_information(plan.states, plan.inputs, eta, plan.dt_s)
+    np.testing.assert_allclose(f_rk4, f_ref, rtol=1e-8, atol=1e-8 * np.abs(f_ref).max())
+    np.testing.assert_allclose(plan.information, f_ref, rtol=0.1, atol=0.02 * np.abs(f_ref).max())
+
+
+def test_information_aware_plan_beats_gamma_zero_granite(granite_planner, granite_coords,
+                                                        granite_prior):
+    eta, prior, w = granite_prior
+    fisher = FisherModel(granite_coords, TWIST_STD)
+    outcome = {}
+    for gamma in (0.0, 1000.0):
+        plan = granite_planner.plan(START, WAYPOINT, eta, prior, gamma, weights=w,
+                                    warm_start=False)
+        assert plan.success, plan.message
+        assert plan.status == "solved" and plan.fallback_used is None
+        states_pin = simulate_pinocchio("granite", GRANITE_BODY, START, plan.inputs, plan.dt_s)
+        check_feasible(granite_planner, plan, states_pin, WAYPOINT)
+        # information of the Pinocchio trajectory, by #4's FIM code
+        f = fisher_information(fisher, twists("granite", states_pin).T, plan.inputs.T, eta,
+                               plan.dt_s)
+        outcome[gamma] = criterion_value(prior + f, w, "A")
+    assert outcome[1000.0] < 0.7 * outcome[0.0], outcome
+
+
+def test_warm_start_receding_horizon(granite_planner, granite_prior):
+    eta, prior, w = granite_prior
+    first = granite_planner.plan(START, WAYPOINT, eta, prior, 10.0, weights=w, warm_start=False)
+    assert first.success
+    x_now = first.states[4]
+    second = granite_planner.plan(x_now, WAYPOINT, eta * 1.01, prior * 1.5, 5.0, weights=w)
+    assert second.success, second.message
+    np.testing.assert_allclose(second.states[0], x_now)
+    m, cx, cy, izz = np.asarray(granite_planner.parameter_map(eta * 1.01)).ravel()
+    body = InertialParameters(m, [cx, cy, 0.0], np.diag([izz, izz, izz]))
+    states_pin = simulate_pinocchio("granite", body, x_now, second.inputs, second.dt_s)
+    check_feasible(granite_planner, second, states_pin, WAYPOINT)
+
+
+def test_nan_parameter_returns_fallback(granite_coords, granite_prior):
+    eta, prior, w = granite_prior
+    cfg = LocalPlannerConfig(mode="granite", measurement_std=TWIST_STD, horizon_steps=20)
+    planner = LocalPlanner(cfg, parameter_map=granite_coords.to_named_fn)
+    bad = eta.copy()
+    bad[0] = np.nan
+    plan = planner.plan(START, WAYPOINT, bad, prior, 10.0, weights=w)
+    assert plan.status == "invalid_input" and not plan.success
+    assert plan.fallback_used == "hold"
+    assert plan.states.shape == (21, 6) and np.all(plan.inputs == 0)
+    good = planner.plan(START, np.r_[0.1, 0.05, 0, 0, 0, 0], eta, prior, 10.0, weights=w)
+    assert good.success
+    again = planner.plan(good.states[3], WAYPOINT, bad, prior, 10.0, weights=w)
+    assert again.status == "invalid_input" and again.fallback_used == "shifted_previous"
+    np.testing.assert_allclose(again.states[:-3], good.states[3:])
+    nan_prior = planner.plan(START, WAYPOINT, eta, prior * np.nan, 1.0)
+    assert nan_prior.status == "invalid_input"
+
+
+def test_infeasible_start_returns_fallback(granite_coords, granite_prior):
+    eta, prior, w = granite_prior
+    cfg = LocalPlannerConfig(mode="granite", measurement_std=TWIST_STD, horizon_steps=20,
+                             max_iter=60)
+    planner = LocalPlanner(cfg, [sphere_keep_out([0.0, 0.0], 0.1)],
+                           parameter_map=granite_coords.to_named_fn)
+    plan = planner.plan(START, WAYPOINT, eta, prior, 10.0, weights=w)
+    assert not plan.success
+    assert plan.status in ("solver_failed", "infeasible_solution")
+    assert plan.fallback_used == "braking"
+    assert np.all(np.isfinite(plan.states)) and plan.states.shape == (21, 6)
+
+
+def test_iss_information_aware_plan_beats_gamma_zero():
+    """6-DOF through the same code path (projected criterion), short horizon."""
+    coords = ParameterCoordinates("iss", ("m", "cx", "cy", "cz", "Ixx", "Iyy", "Izz",
+                                          "Ixy", "Ixz", "Iyz"), ISS_BODY)  # fmt: skip
+    eta = coords.from_parameters(ISS_BODY)
+    std = np.array([0.1, 0.02, 0.02, 0.02, 0.2, 0.2, 0.2, 0.05, 0.05, 0.05])
+    prior, w = np.diag(1 / std**2), 1 / std**2
+    cfg = LocalPlannerConfig(mode="iss", measurement_std=TWIST_STD, horizon_steps=16,
+                             directions=3, max_iter=150)
+    planner = LocalPlanner(cfg, [sphere_keep_out([0.1, 0.05, 0.05], 0.03)],
+                           parameter_map=coords.to_named_fn)
+    x0 = np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(6)]
+    xg = np.r_[0.15, 0.1, 0.05, 0, 0, 0, 1, np.zeros(6)]
+    fisher = FisherModel(coords, TWIST_STD)
+    outcome = {}
+    for gamma in (0.0, 10.0):
+        plan = planner.plan(x0, xg, eta, prior, gamma, weights=w, warm_start=False)
+        assert plan.success, plan.message
+        states_pin = simulate_pinocchio("iss", ISS_BODY, x0, plan.inputs, plan.dt_s)
+        check_feasible(planner, plan, states_pin, xg)
+        f = fisher_information(fisher, twists("iss", states_pin).T, plan.inputs.T, eta,
+                               plan.dt_s)
+        outcome[gamma] = criterion_value(prior + f, w, "A")
+    assert outcome[10.0] < 0.9 * outcome[0.0], outcome
