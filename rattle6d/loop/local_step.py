@@ -46,7 +46,7 @@ class LocalStep:
     """
 
     def __init__(self, scenario: Scenario, dynamics: FreeFlyerDynamics, robot: Robot,
-                 nominal: bool = False) -> None:
+                 nominal: bool = False, global_planner=None, ekf=None) -> None:
         self.scenario = scenario
         self.dynamics = dynamics
         self.robot = robot
@@ -59,8 +59,38 @@ class LocalStep:
         self._progress_s = 0.0
         self._schedule = None
         self._schedule_horizon = None
-        self._planner = None
         self._attitude0 = _start_attitude(scenario)
+        self._gplanner = global_planner
+        self._ekf = ekf
+        self._planner = self._build_planner() if global_planner is not None else None
+        self.rejected_unsafe = 0
+
+    def replace_global_planner(self, global_planner) -> None:
+        """A new world (e.g. an obstacle appeared): new constraints, progress restarts.
+
+        The smooth world constraints are part of the built NLP, so this is the one
+        event that rebuilds the local planner; parameters, prior, waypoint and
+        gamma never do.
+        """
+        self._gplanner = global_planner
+        self._progress_s = 0.0
+        self._planner = self._build_planner()
+
+    def _build_planner(self):
+        """The info-aware planner, built once (its solver takes everything at run time)."""
+        from rattle6d.loop.world_constraints import local_constraints
+        from rattle6d.planning.local import LocalPlanner
+        from rattle6d.planning.local_settings import config_from_scenario
+
+        sim = self.scenario.simulator
+        config = config_from_scenario(
+            self.scenario,
+            measurement_std=(sim.velocity_noise_std_mps, sim.angular_rate_noise_std_radps),
+        )
+        gp = self._gplanner
+        cons = local_constraints(self.scenario.world, gp.region, self.dim,
+                                 _footprint_radius(self.robot, self.dim))
+        return LocalPlanner(config, cons)
 
     # ---- gamma ---------------------------------------------------------------------------
     def gamma_at(self, t_s: float, estimate: Estimate) -> float:
@@ -89,11 +119,36 @@ class LocalStep:
         self._advance_progress(gplan, x_now)
         t0 = time.perf_counter()
         segment = self._global_segment(gplan)
-        if fail:
-            return LocalResult(*segment, (time.perf_counter() - t0) * 1e3, True,
-                               "injected failure", gamma)
-        return LocalResult(*segment, (time.perf_counter() - t0) * 1e3, True,
-                           "global segment", gamma)
+        if fail or self._planner is None:
+            why = "injected failure" if fail else "no local planner"
+            return LocalResult(*segment, (time.perf_counter() - t0) * 1e3, True, why, gamma)
+        waypoint = segment[0][-1]
+        plan = self._planner.plan(x_now, waypoint, estimate.named, self._prior_information(
+            estimate), gamma)  # fmt: skip
+        ms = (time.perf_counter() - t0) * 1e3
+        if plan.fallback_used in ("braking", "hold") or not self._is_free(plan.states):
+            self.rejected_unsafe += int(plan.fallback_used not in ("braking", "hold"))
+            return LocalResult(*segment, ms, True, f"{plan.status}: global segment", gamma)
+        return LocalResult(plan.states, plan.inputs, ms, not plan.success,
+                           plan.fallback_used or plan.status, plan.gamma)
+
+    def _prior_information(self, estimate: Estimate) -> np.ndarray:
+        """Estimator information over the planner's full named set (paper eq. (5) prior).
+
+        Parameters the filter does not estimate count as known (tiny variance).
+        """
+        cov = self._ekf.coordinates.named_covariance(estimate.coordinates, estimate.covariance)
+        cov = 0.5 * (cov + cov.T)
+        known = np.diag(cov) <= 0.0
+        cov = cov + np.diag(np.where(known, 1e-12, 1e-15 * np.abs(np.diag(cov)).max()))
+        return np.linalg.inv(cov)
+
+    def _is_free(self, states: np.ndarray) -> bool:
+        from rattle6d.loop.world_constraints import plan_is_free
+
+        gp = self._gplanner
+        return plan_is_free(gp.collision, states[:, : self.dim], self.dim, gp.z_plane_m,
+                            gp.step_m)
 
     def _advance_progress(self, gplan, x_now: np.ndarray) -> None:
         """Move the progress time to the waypoint nearest the robot (never backwards)."""
@@ -134,6 +189,20 @@ class LocalStep:
     def crlb_efficiency(self, ekf, trace) -> float:
         """tr(P_final) / tr(CRLB) along the executed trajectory (not available here)."""
         return float("nan")
+
+
+def _footprint_radius(robot: Robot, dim: int) -> float:
+    """Radius around CM0 holding every collision part (in the plane for 3-DOF)."""
+    radius = 0.0
+    for part in robot.collision_parts:
+        part.geometry.computeLocalAABB()
+        lo = np.asarray(part.geometry.aabb_local.min_)
+        hi = np.asarray(part.geometry.aabb_local.max_)
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                            for z in (lo[2], hi[2])])  # fmt: skip
+        world = corners @ part.placement_in_body[:3, :3].T + part.placement_in_body[:3, 3]
+        radius = max(radius, float(np.linalg.norm(world[:, :dim], axis=1).max()))
+    return radius
 
 
 def _start_attitude(scenario: Scenario) -> np.ndarray:

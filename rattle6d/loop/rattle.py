@@ -138,7 +138,8 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
         return _early_outcome("no_global_plan", trace, counters, wall0, names, ekf, gplan, robot,
                               truth)
     trace.global_plans.append(_positions3(gplan.waypoints[:, :dim], dim))
-    local = LocalStep(scenario, dynamics, robot, nominal=nominal)
+    local = LocalStep(scenario, dynamics, robot, nominal=nominal, global_planner=gplanner,
+                      ekf=ekf)
     from rattle6d.control.rti import RtiController
     from rattle6d.control.settings import nmpc_settings_from_scenario
 
@@ -170,6 +171,7 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
                                       seed=seed + scenario.planner.seed + counters.global_replans)
             if new_plan.solved:
                 gplan = new_plan
+                local.replace_global_planner(gplanner)
                 trace.global_plans.append(_positions3(gplan.waypoints[:, :dim], dim))
                 next_local = t  # replan locally on the new global plan now
             else:

@@ -1,0 +1,67 @@
+"""Scenario world -> smooth constraints of the local planner, and an exact plan check.
+
+The smooth constraints (:mod:`rattle6d.planning.local_constraints`) keep CM0 in
+the global planner's centre region and out of every obstacle grown by the
+robot's footprint radius; they are conservative, never exact. Every returned
+local plan is therefore re-checked against the Coal collision world, state by
+state and between states, before the loop uses it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rattle6d.planning.local_constraints import (
+    BoxKeepIn,
+    CylinderKeepOut,
+    EllipsoidKeepOut,
+    sphere_keep_out,
+)
+from rattle6d.scenario.world import (
+    BoxObstacle,
+    CylinderObstacle,
+    EllipsoidObstacle,
+    SphereObstacle,
+    rotation_from_rpy,
+)
+
+
+def local_constraints(world, region, dim: int, radius_m: float) -> list:
+    """Smooth constraints for the local planner in planner coordinates (2-D or 3-D)."""
+    cons: list = [BoxKeepIn(np.asarray(region.min_m[:dim]), np.asarray(region.max_m[:dim]))]
+    for ob in world.obstacles:
+        c = np.asarray(ob.center_m[:dim], dtype=float)
+        if isinstance(ob, SphereObstacle):
+            cons.append(sphere_keep_out(c, ob.radius_m + radius_m))
+            continue
+        rot = rotation_from_rpy(ob.rpy_rad)
+        if isinstance(ob, EllipsoidObstacle | BoxObstacle):
+            half = (np.asarray(ob.radii_m) if isinstance(ob, EllipsoidObstacle)
+                    else np.asarray(ob.size_m) / 2 * np.sqrt(dim))  # box inside this ellipsoid
+            if dim == 2:
+                cons.append(EllipsoidKeepOut(c, half[:2] + radius_m, rot[:2, :2]))
+            else:
+                cons.append(EllipsoidKeepOut(c, half + radius_m, rot))
+        elif isinstance(ob, CylinderObstacle):
+            kwargs = {} if dim == 2 else {"axis": rot[:, 2]}
+            cons.append(CylinderKeepOut(c, ob.radius_m + radius_m, ob.length_m / 2 + radius_m,
+                                        **kwargs))
+    return cons
+
+
+def plan_is_free(collision_world, positions_m: np.ndarray, dim: int, z_plane_m: float,
+                 step_m: float) -> bool:
+    """Whether every planned position, and the segments between them, are collision free.
+
+    Segments are sampled at ``step_m`` (the global planner's edge resolution),
+    so a plan cannot cut through a thin wall between two stages.
+    """
+    pts = np.asarray(positions_m, dtype=float)[:, :dim]
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / step_m)))
+        for s in np.linspace(0.0, 1.0, n + 1):
+            p = a + s * (b - a)
+            z = p[2] if dim == 3 else z_plane_m
+            if not collision_world.is_free(p[0], p[1], z):
+                return False
+    return True
