@@ -39,7 +39,7 @@ FEASIBILITY_TOL = 1e-4
 
 @dataclass(frozen=True)
 class LocalPlan:
-    """Result of one local replan.
+    r"""Result of one local replan.
 
     Attributes:
         status: ``"solved"``, or why the solve failed: ``"solver_failed"``,
@@ -104,13 +104,16 @@ class LocalPlanner:
                                       config.directions)  # fmt: skip
         self.parameter_map = parameter_map
         self.neta = self.model.neta
-        self.std_floor = (config.default_std_floor(parameter_names) if parameter_map is None
-                          or config.std_floor is not None else np.full(self.neta, 1e-3))  # fmt: skip
+        named_floor = parameter_map is None or config.std_floor is not None
+        self.std_floor = (config.default_std_floor(parameter_names) if named_floor
+                          else np.full(self.neta, 1e-3))  # fmt: skip
         self.relative_weights = (np.ones(self.neta) if config.relative_weights is None
                                  else np.asarray(config.relative_weights, float))  # fmt: skip
         if self.std_floor.shape != (self.neta,) or self.relative_weights.shape != (self.neta,):
             raise ValueError(f"std_floor and relative_weights need {self.neta} entries")
         self.nlp: BuiltNlp = build_nlp(self.model, config, self.formulation, self.constraints)
+        self.nlp_warm: BuiltNlp = build_nlp(self.model, config, self.formulation,
+                                            self.constraints, warm=True)  # fmt: skip
         self.criterion_fn = build_criterion_function(self.neta, config.criterion)
         self.u_max = np.r_[config.force_bounds(), config.torque_bounds()]
         self._previous: LocalPlan | None = None
@@ -199,28 +202,30 @@ class LocalPlanner:
         if warm_start and self._previous is not None:
             prev = self._previous
             states, inputs, _ = shifted(prev.states, prev.inputs, data["x_start"], self.model)
+            warm = True
         else:
+            warm = False
             states, inputs = pd_rollout(
                 self.model, data["x_start"], data["waypoint"], data["named"], data["eta"],
                 self.u_max, cfg.dt_s, cfg.horizon_steps, 0.8 * cfg.horizon_steps * cfg.dt_s,
             )  # fmt: skip
             if cfg.cold_start_gamma_zero and data["gamma"] > 0:
-                sol = self._solve(data, states, inputs, gamma=0.0)
+                sol = self._solve(data, states, inputs, gamma=0.0, warm=False)
                 if sol["ok"]:
-                    states, inputs = sol["states"], sol["inputs"]
-        sol = self._solve(data, states, inputs, data["gamma"])
+                    states, inputs, warm = sol["states"], sol["inputs"], True
+        sol = self._solve(data, states, inputs, data["gamma"], warm)
         passes = cfg.reference_passes if self.formulation == "projected" else 1
         for _ in range(passes - 1):
             if not sol["ok"]:
                 break
-            sol = self._solve(data, sol["states"], sol["inputs"], data["gamma"])
+            sol = self._solve(data, sol["states"], sol["inputs"], data["gamma"], warm=True)
         if sol["ok"]:
             plan = self._result(data, sol, "solved", None, t0)
             self._previous = plan
             return plan
         status = sol["status"]
         if data["gamma"] > 0:
-            retry = self._solve(data, states, inputs, gamma=0.0)
+            retry = self._solve(data, states, inputs, gamma=0.0, warm=warm)
             if retry["ok"]:
                 plan = self._result(data, retry, status, "gamma_zero", t0, sol["message"])
                 self._previous = plan
@@ -241,8 +246,9 @@ class LocalPlanner:
         r"""Projection at a reference plan: ``(D, mu)`` (projected form).
 
         :math:`M' = W^{-1/2} \bar M W^{-1/2} = V \mathrm{diag}(\mu) V^T`, keep the ``r``
-        least-informed directions, ``D = W^{-1/2} V_r diag(mu_r)^{-1/2}`` (weights floored at 1e-9 of
-        the largest so that a zero weight gives an almost uninformative-free direction).
+        least-informed directions, ``D = W^{-1/2} V_r diag(mu_r)^{-1/2}`` (the
+        accumulators are then relative gains); weights are floored at 1e-9 of the
+        largest, so a zero weight gives a direction that barely counts.
         """
         _, info = self.model.rollout_information(states, inputs, data["eta"], self.config.dt_s,
                                                  self.config.info_steps)  # fmt: skip
@@ -279,8 +285,8 @@ class LocalPlanner:
             w0[idx] = np.clip(inputs[k], -self.u_max, self.u_max)
         return w0
 
-    def _solve(self, data: dict, states, inputs, gamma: float) -> dict:
-        nlp = self.nlp
+    def _solve(self, data: dict, states, inputs, gamma: float, warm: bool) -> dict:
+        nlp = self.nlp_warm if warm else self.nlp
         proj = self._directions(data, states, inputs) if self.formulation == "projected" else None
         p = self._parameters(data, gamma, proj)
         w0 = self._pack(data, states, inputs, proj)

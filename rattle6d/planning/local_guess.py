@@ -28,9 +28,15 @@ def pd_rollout(model: InformationModel, x_start: np.ndarray, target: np.ndarray 
     fatrop into restoration). ``target=None`` brakes to rest in place.
 
     Args:
-        model: Planner model (its numeric step); named: named parameters (mass and
-            principal inertia set the gains); eta: parameters the step takes.
-        u_max: Input bounds; period_s: natural period of the law [s].
+        model: Planner model (its numeric step).
+        x_start: Start state.
+        target: Target state, or ``None`` to brake.
+        named: Named parameters (mass and principal inertia set the gains).
+        eta: Parameters the step takes.
+        u_max: Input bounds.
+        dt_s: Step [s].
+        steps: Number of steps.
+        period_s: Natural period of the law [s].
 
     Returns:
         ``(states (steps+1, nx), inputs (steps, nu))``.

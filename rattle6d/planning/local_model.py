@@ -19,8 +19,8 @@ Two stage-state layouts (both stage-structured for fatrop):
 
 * ``"exact"``: ``z = [x, vec S~, vech F~]`` in parameters scaled by a runtime
   ``s`` (``S~ = S diag(s)``, ``F~ = diag(s) F diag(s)``; with ``s`` the prior std
-  the accumulator is the information relative to the prior, O(1..1e3)); the criterion of :math:`F_{prior} + F_N`
-  is a cost on the last information stage;
+  the accumulator is the information relative to the prior, O(1..1e3)); the
+  criterion of :math:`F_{prior} + F_N` is a cost on the last information stage;
 * ``"projected"``: ``z = [x, vec(S D), a]`` with ``D = [d_1 .. d_r]`` (n x r) a
   runtime input and one scalar accumulator :math:`a_i = \sum_k
   \|\Sigma^{-1/2} S_k d_i\|^2` per direction. The directions diagonalise the
@@ -131,7 +131,8 @@ class InformationModel:
 
     def __init__(self, dynamics: FreeFlyerDynamics, measurement_std: np.ndarray,
                  parameter_map: ca.Function | None = None,
-                 sensitivity: SensitivityStep = "rk4", directions: int | None = None) -> None:  # fmt: skip
+                 sensitivity: SensitivityStep = "rk4",
+                 directions: int | None = None) -> None:  # fmt: skip
         if dynamics.parametrisation != "named":
             raise ValueError("InformationModel needs FreeFlyerDynamics(..., 'named')")
         mode = dynamics.mode
@@ -214,8 +215,11 @@ class InformationModel:
         """Sensitivities and Fisher information of a plan (numeric, this model).
 
         Args:
-            states: (N+1, nx) planned states; inputs: (N, nu); eta: parameters.
-            dt_s: Stage length [s]; steps: information stages (default N).
+            states: (N+1, nx) planned states.
+            inputs: (N, nu) planned inputs.
+            eta: Parameters.
+            dt_s: Stage length [s].
+            steps: Information stages (default N).
 
         Returns:
             ``(S, F)``: sensitivities (steps+1, nv, neta) and information (neta, neta).

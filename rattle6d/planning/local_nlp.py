@@ -87,7 +87,8 @@ def _path_constraints(model: InformationModel, x, cfg: LocalPlannerConfig, const
     lay = model.dynamics.layout
     v, w = x[lay.velocity], x[lay.angular_velocity]
     pos = x[lay.position]
-    gs = [ca.sumsqr(v) / cfg.velocity_max_mps**2 - 1, ca.sumsqr(w) / cfg.angular_rate_max_radps**2 - 1]
+    gs = [ca.sumsqr(v) / cfg.velocity_max_mps**2 - 1,
+          ca.sumsqr(w) / cfg.angular_rate_max_radps**2 - 1]
     lb, ub = [-np.inf, -np.inf], [0.0, 0.0]
     for c in constraints:
         e = c.expr(pos)
@@ -109,8 +110,7 @@ def _information_cost(model, cfg, formulation, z, f_prior_v, weights, floor, mu)
 
 
 def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str,
-              constraints=(), solver_name: str | None = None, max_iter: int | None = None,
-              ) -> BuiltNlp:  # fmt: skip
+              constraints=(), warm: bool = False) -> BuiltNlp:  # fmt: skip
     """Build the stage-structured NLP and its solver (once).
 
     Args:
@@ -118,7 +118,8 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
         cfg: Planner settings.
         formulation: ``exact`` or ``projected``.
         constraints: World constraints (:mod:`rattle6d.planning.local_constraints`).
-        solver_name: Override of ``cfg.solver``; max_iter: of ``cfg.max_iter``.
+        warm: Interior-point start for warm starts (``cfg.warm_mu_init``,
+            ``cfg.warm_bound_push``) instead of the cold one (``cfg.mu_init``, ...).
     """
     import time
 
@@ -126,7 +127,9 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
     mode, nx, nu, ne = model.mode, model.nx, model.nu, model.neta
     n, ni, dt = cfg.horizon_steps, cfg.info_steps, cfg.dt_s
     nz = model.nz_exact if formulation == "exact" else model.nz_projected
-    solver_name = solver_name or cfg.solver
+    solver_name = cfg.solver
+    mu_init, push = (cfg.warm_mu_init, cfg.warm_bound_push) if warm else (cfg.mu_init,
+                                                                          cfg.bound_push)
 
     x_start, x_goal = ca.MX.sym("x_start", nx), ca.MX.sym("x_goal", nx)
     eta = ca.MX.sym("eta", ne)
@@ -210,18 +213,20 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
         cost += gamma * _information_cost(model, cfg, formulation, zs[n], f_prior_v, weights,
                                           floor, mu)  # fmt: skip
     nlp = {"x": ca.vertcat(*w_list), "p": p, "f": cost, "g": ca.vertcat(*g_list)}
-    max_iter = max_iter or cfg.max_iter
+    max_iter = cfg.max_iter
     if solver_name == "fatrop":
         opts = {"structure_detection": "auto", "equality": equality, "expand": cfg.expand,
                 "print_time": False, "fatrop": {"print_level": 0, "max_iter": max_iter,
-                                                "tol": cfg.tol, "mu_init": cfg.mu_init, "bound_push": cfg.bound_push,
-                                                "bound_frac": cfg.bound_push}}  # fmt: skip
+                                                "tol": cfg.tol, "mu_init": mu_init,
+                                                "bound_push": push,
+                                                "bound_frac": push}}  # fmt: skip
     else:
         opts = {"expand": cfg.expand, "print_time": False,
                 "ipopt": {"print_level": 0, "max_iter": max_iter, "tol": cfg.tol,
-                          "sb": "yes", "mu_init": cfg.mu_init,
-                          "bound_push": cfg.bound_push, "bound_frac": cfg.bound_push}}  # fmt: skip
-    solver = ca.nlpsol(f"local_{formulation}_{solver_name}", solver_name, nlp, opts)
+                          "sb": "yes", "mu_init": mu_init,
+                          "bound_push": push, "bound_frac": push}}  # fmt: skip
+    name = f"local_{formulation}_{solver_name}_{'warm' if warm else 'cold'}"
+    solver = ca.nlpsol(name, solver_name, nlp, opts)
     return BuiltNlp(
         solver=solver, formulation=formulation, nw=offset, np_=p.shape[0],
         z_index=z_index, u_index=u_index,

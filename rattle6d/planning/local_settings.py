@@ -54,8 +54,11 @@ class LocalPlannerConfig:
         terminal_angular_rate_tol_radps: Terminal region half-widths (per axis).
         solver: ``"fatrop"`` or ``"ipopt"``.
         max_iter: Iteration cap of one solve; tol: solver tolerance.
-        mu_init, bound_push: Interior-point start (small values act as a warm start;
-            measured on the 3-DOF problem: 1e-3 / 1e-4 gave the fewest iterations).
+        mu_init, bound_push: Interior-point start of cold solves.
+        warm_mu_init, warm_bound_push: Same for warm starts (small values keep the
+            iterate near the shifted plan). Measured on the 3-DOF problem: 0.1 / 1e-2
+            cold and 1e-3 / 1e-4 warm gave the fewest iterations; a second solver is
+            built for warm starts.
         cold_start_gamma_zero: Cold start: solve with gamma = 0 first and start the
             informative solve from it (the information term is non-convex).
         expand: Expand the NLP to SX before solving (faster evaluations).
@@ -91,8 +94,10 @@ class LocalPlannerConfig:
     solver: SolverName = "fatrop"
     max_iter: int = 200
     tol: float = 1e-6
-    mu_init: float = 1e-3
-    bound_push: float = 1e-4
+    mu_init: float = 0.1
+    bound_push: float = 1e-2
+    warm_mu_init: float = 1e-3
+    warm_bound_push: float = 1e-4
     cold_start_gamma_zero: bool = False
     expand: bool = True
 
