@@ -100,8 +100,9 @@ class LocalPlanner:
         nlin = 2 if config.mode == "granite" else 3
         std = np.r_[[lin] * nlin, [ang] * (1 if config.mode == "granite" else 3)]
         self.formulation = config.resolved_formulation
+        n_eta = self.dynamics.ntheta if parameter_map is None else parameter_map.size1_in(0)
         self.model = InformationModel(self.dynamics, std, parameter_map, config.sensitivity,
-                                      config.directions)  # fmt: skip
+                                      config.resolved_directions(n_eta))  # fmt: skip
         self.parameter_map = parameter_map
         self.neta = self.model.neta
         named_floor = parameter_map is None or config.std_floor is not None
@@ -183,6 +184,11 @@ class LocalPlanner:
             raise _InvalidInput("prior_information is not positive definite") from None
         if not (np.isfinite(gamma) and gamma >= 0):
             raise _InvalidInput(f"gamma must be finite and >= 0; got {gamma}")
+        if self.config.mode == "iss":
+            waypoint = waypoint.copy()
+            waypoint[3:7] /= np.linalg.norm(waypoint[3:7])
+            if waypoint[3:7] @ x_start[3:7] < 0:  # same hemisphere as the start
+                waypoint[3:7] *= -1
         w = self.information_weights(prior) if weights is None else np.asarray(weights, float)
         if w.shape != (ne,) or not np.all(np.isfinite(w)) or np.any(w < 0):
             raise _InvalidInput(f"weights must be {ne} finite values >= 0")

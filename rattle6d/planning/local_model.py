@@ -96,14 +96,19 @@ def state_rate_expr(mode: str, x, u, named):
     return ca.vertcat(p_dot, rb.quaternion_rate(q, v[3:6]), twist_rate_expr(mode, v, u, named))
 
 
-def state_step_expr(mode: str, x, u, named, dt):
-    """RK4 step of :func:`state_rate_expr`, quaternion renormalised (as FreeFlyerDynamics)."""
+def state_step_expr(mode: str, x, u, named, dt, renormalise: bool = True):
+    """RK4 step of :func:`state_rate_expr`, quaternion renormalised (as FreeFlyerDynamics).
+
+    ``renormalise=False`` skips the final ``q / |q|`` (RK4 keeps ``|q|`` to
+    O(dt^5 w^5), ~1e-9 over a plan): it removes a strongly non-convex term from
+    the planner's Lagrangian (the attitude rates of the plan are small).
+    """
     k1 = state_rate_expr(mode, x, u, named)
     k2 = state_rate_expr(mode, x + dt / 2 * k1, u, named)
     k3 = state_rate_expr(mode, x + dt / 2 * k2, u, named)
     k4 = state_rate_expr(mode, x + dt * k3, u, named)
     x_next = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    if mode == "iss":
+    if mode == "iss" and renormalise:
         q = x_next[3:7]
         x_next = ca.vertcat(x_next[0:3], q / ca.norm_2(q), x_next[7:13])
     return x_next
@@ -133,6 +138,7 @@ class InformationModel:
                  parameter_map: ca.Function | None = None,
                  sensitivity: SensitivityStep = "rk4",
                  directions: int | None = None) -> None:  # fmt: skip
+        # (renormalise kept: the planner's step equals FreeFlyerDynamics.step)
         if dynamics.parametrisation != "named":
             raise ValueError("InformationModel needs FreeFlyerDynamics(..., 'named')")
         mode = dynamics.mode

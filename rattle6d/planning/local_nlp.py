@@ -59,7 +59,9 @@ def _state_error(mode: str, x, xg, cfg: LocalPlannerConfig):
                 + cfg.velocity_weight * ca.sumsqr(dv[0:2])
                 + cfg.angular_velocity_weight * dv[2] ** 2)  # fmt: skip
     dp = x[0:3] - xg[0:3]
-    att = 4 * (1 - ca.dot(x[3:7], xg[3:7]) ** 2)  # ~ angle^2
+    # xg's quaternion is flipped into x_start's hemisphere by the planner: convex in q,
+    # 4 |q - q_g|^2 ~ angle^2 for unit q (1 - (q.q_g)^2 would be concave along q).
+    att = 4 * ca.sumsqr(x[3:7] - xg[3:7])
     return (cfg.position_weight * ca.sumsqr(dp) + cfg.attitude_weight * att
             + cfg.velocity_weight * ca.sumsqr(x[7:10] - xg[7:10])
             + cfg.angular_velocity_weight * ca.sumsqr(x[10:13] - xg[10:13]))  # fmt: skip
@@ -76,9 +78,9 @@ def _terminal_region(mode: str, x, xg, cfg: LocalPlannerConfig):
         lb = np.r_[-ub[:5], -np.inf]
         return g, lb, ub
     g = ca.vertcat(x[0:3] - xg[0:3], x[7:10] - xg[7:10], x[10:13] - xg[10:13],
-                   1 - ca.dot(x[3:7], xg[3:7]) ** 2)  # fmt: skip
-    ub = np.r_[[tp] * 3, [tv] * 3, [tw] * 3, np.sin(ta / 2) ** 2]
-    lb = np.r_[-ub[:9], -np.inf]
+                   ca.dot(x[3:7], xg[3:7]))  # fmt: skip
+    ub = np.r_[[tp] * 3, [tv] * 3, [tw] * 3, np.inf]
+    lb = np.r_[-ub[:9], np.cos(ta / 2)]
     return g, lb, ub
 
 

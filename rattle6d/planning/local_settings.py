@@ -33,7 +33,8 @@ class LocalPlannerConfig:
             one accumulator per direction, re-computed each replan; see
             :mod:`rattle6d.planning.local_model`), or ``"auto"`` (exact on 3-DOF,
             projected on 6-DOF).
-        directions: Projected form: number of directions kept (``None``: all).
+        directions: Projected form: number of directions kept (``None``: 3, the
+            measured compromise on 6-DOF; capped at the number of parameters).
         reference_passes: Projected form: solves per replan, each re-projecting at
             the previous pass's plan.
         sensitivity: Sensitivity step, ``"rk4"`` (exact) or ``"euler"`` (cheaper).
@@ -135,6 +136,10 @@ class LocalPlannerConfig:
         if self.formulation != "auto":
             return self.formulation
         return "exact" if self.mode == "granite" else "projected"
+
+    def resolved_directions(self, n_parameters: int) -> int:
+        """Directions of the projected form for ``n_parameters`` estimated parameters."""
+        return min(3 if self.directions is None else int(self.directions), n_parameters)
 
     @property
     def info_steps(self) -> int:
