@@ -141,14 +141,24 @@ class CovarianceGamma:
     It falls continuously as the standard deviations approach the targets and
     is exactly zero once every targeted parameter is at or below its target.
 
+    ``law="authors"`` is the RATTLE authors' form instead (FACTS.md), with
+    ``target_std`` as :math:`\sigma_{floor}` and the least converged parameter
+    driving: :math:`\gamma = \gamma_0 e^{-\mathrm{rate}\, \sigma_{floor} / \sigma}`,
+    0 once :math:`\sigma \le \mathrm{off\_ratio}\, \sigma_{floor}`.
+
     Attributes:
         gamma0: Weight far from the target (>= 0).
         target_std: Target standard deviation per parameter (estimator order);
             ``inf`` or ``nan`` marks a parameter that is not targeted.
+        law: ``"quadratic"`` (above) or ``"authors"``.
+        rate, off_ratio: Parameters of the authors' law.
     """
 
     gamma0: float
     target_std: tuple[float, ...]
+    law: Literal["quadratic", "authors"] = "quadratic"
+    rate: float = 5.0
+    off_ratio: float = 2.2
 
     def __post_init__(self) -> None:
         _check_nonnegative("gamma0", self.gamma0)
@@ -171,6 +181,8 @@ class CovarianceGamma:
         cov = np.asarray(covariance, dtype=float)
         variance = np.diag(cov) if cov.ndim == 2 else cov.ravel()
         target = np.asarray(self.target_std, dtype=float)
+        if self.law not in ("quadratic", "authors"):
+            raise ParameterError(f"CovarianceGamma.law {self.law!r}; allowed: quadratic, authors")
         if variance.shape != target.shape:
             raise ParameterError(
                 f"covariance has {variance.size} parameters, target_std {target.size}"
@@ -180,6 +192,10 @@ class CovarianceGamma:
         if not np.all(np.isfinite(var)) or np.any(var < 0):
             return 0.0
         ratio = float(np.min(target[targeted] / np.sqrt(np.maximum(var, 1e-300))))
+        if self.law == "authors":
+            if ratio >= 1.0 / self.off_ratio:
+                return 0.0
+            return self.gamma0 * math.exp(-self.rate * ratio)
         return 0.0 if ratio >= 1.0 else self.gamma0 * (1.0 - ratio**2)
 
 
@@ -203,4 +219,30 @@ def build_gamma_schedule(kind: str, gamma0: float, horizon_s: float | None = Non
         if target_std is None:
             raise ParameterError("gamma schedule 'covariance' needs target_std")
         return CovarianceGamma(gamma0, tuple(target_std))
+    raise ParameterError(f"unknown gamma schedule {kind!r}; allowed: {', '.join(GAMMA_KINDS)}")
+
+
+def schedule_from_scenario(settings, horizon_s: float,
+                           target_std: tuple[float, ...] | None = None) -> GammaSchedule:
+    """Schedule from the scenario's ``[local_planner.gamma]`` section.
+
+    Args:
+        settings: ``rattle6d.scenario.settings.GammaSchedule`` (kind, gamma0, levels,
+            time_constant_fraction, cutoff, rate, off_ratio).
+        horizon_s: Duration of the global plan [s].
+        target_std: ``covariance``: the precision floor per estimated parameter.
+    """  # fmt: skip
+    kind = settings.kind
+    if kind == "constant":
+        return ConstantGamma(settings.gamma0)
+    if kind == "step":
+        return StepGamma(settings.gamma0, horizon_s, tuple(settings.levels))
+    if kind == "exponential":
+        return ExponentialGamma(settings.gamma0, horizon_s, settings.time_constant_fraction,
+                                settings.cutoff)  # fmt: skip
+    if kind == "covariance":
+        if target_std is None:
+            raise ParameterError("gamma schedule 'covariance' needs target_std")
+        return CovarianceGamma(settings.gamma0, tuple(target_std), "authors", settings.rate,
+                               settings.off_ratio)  # fmt: skip
     raise ParameterError(f"unknown gamma schedule {kind!r}; allowed: {', '.join(GAMMA_KINDS)}")

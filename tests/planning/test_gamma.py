@@ -11,7 +11,9 @@ from rattle6d.planning.gamma import (
     ExponentialGamma,
     StepGamma,
     build_gamma_schedule,
+    schedule_from_scenario,
 )
+from rattle6d.scenario.settings import GammaSchedule as GammaSettings
 
 
 def test_constant():
@@ -67,3 +69,17 @@ def test_bad_inputs_raise_clear_errors():
     with pytest.raises(ParameterError, match="allowed"):
         build_gamma_schedule("linear", 1.0)
     assert isinstance(build_gamma_schedule("exponential", 1.0, 50.0), ExponentialGamma)
+
+
+def test_authors_covariance_law_and_scenario_adapter():
+    g = CovarianceGamma(1.0, (0.01,), law="authors", rate=5.0, off_ratio=2.2)
+    assert g(0.0, np.array([0.05**2])) == pytest.approx(math.exp(-5 * 0.2))
+    assert g(0.0, np.array([0.0221**2])) > 0.0
+    assert g(0.0, np.array([0.022**2])) == 0.0
+    exp = schedule_from_scenario(GammaSettings(kind="exponential", gamma0=30.0), 100.0)
+    assert exp(10.0) == pytest.approx(30.0 / math.e)
+    assert exp(10.0 * math.log(10) + 1e-6) == 0.0  # default cutoff 0.1
+    step = schedule_from_scenario(GammaSettings(kind="step", gamma0=2.0), 40.0)
+    assert [step(t) for t in (0, 10, 20, 30)] == pytest.approx([2.0, 1.6, 0.8, 0.0])
+    cov = schedule_from_scenario(GammaSettings(kind="covariance"), 40.0, target_std=(0.01,))
+    assert cov(0.0, np.array([0.001**2])) == 0.0
