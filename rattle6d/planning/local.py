@@ -115,6 +115,10 @@ class LocalPlanner:
         self.nlp: BuiltNlp = build_nlp(self.model, config, self.formulation, self.constraints)
         self.nlp_warm: BuiltNlp = build_nlp(self.model, config, self.formulation,
                                             self.constraints, warm=True)  # fmt: skip
+        # gamma = 0 solves (presolve, fallback, non-informative plans) skip the
+        # information states entirely: same problem, far smaller stages.
+        self.nlp_tracking = {warm: build_nlp(self.model, config, "tracking", self.constraints,
+                                             warm=warm) for warm in (False, True)}  # fmt: skip
         self.criterion_fn = build_criterion_function(self.neta, config.criterion)
         self.u_max = np.r_[config.force_bounds(), config.torque_bounds()]
         self._previous: LocalPlan | None = None
@@ -267,15 +271,15 @@ class LocalPlanner:
         # d_i = W^{-1/2} v_i / sqrt(mu_i): the accumulators are relative gains a_i / mu_i.
         return b_inv[:, None] * vec[:, order] / np.sqrt(mu_r)[None, :], mu_r
 
-    def _pack(self, data: dict, states, inputs, proj) -> np.ndarray:
-        nlp, model, cfg = self.nlp, self.model, self.config
+    def _pack(self, nlp: BuiltNlp, data: dict, states, inputs, proj) -> np.ndarray:
+        model, cfg = self.model, self.config
         w0 = np.zeros(nlp.nw)
         sens, _ = model.rollout_information(states, inputs, data["eta"], cfg.dt_s, cfg.info_steps)
         s = data["scale"]
         info = np.zeros((self.neta, self.neta))
         for k, idx in enumerate(nlp.z_index):
             w0[idx[: model.nx]] = states[k]
-            if k <= cfg.info_steps:
+            if k <= cfg.info_steps and nlp.formulation != "tracking":
                 sk = sens[k]
                 if k > 0:
                     info += sk.T @ (model.info_weight[:, None] * sk)
@@ -292,10 +296,15 @@ class LocalPlanner:
         return w0
 
     def _solve(self, data: dict, states, inputs, gamma: float, warm: bool) -> dict:
-        nlp = self.nlp_warm if warm else self.nlp
-        proj = self._directions(data, states, inputs) if self.formulation == "projected" else None
+        tracking = gamma == 0.0
+        if tracking:
+            nlp = self.nlp_tracking[warm]
+        else:
+            nlp = self.nlp_warm if warm else self.nlp
+        proj = (self._directions(data, states, inputs)
+                if self.formulation == "projected" and not tracking else None)  # fmt: skip
         p = self._parameters(data, gamma, proj)
-        w0 = self._pack(data, states, inputs, proj)
+        w0 = self._pack(nlp, data, states, inputs, proj)
         sol = nlp.solver(x0=w0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
         stats = nlp.solver.stats()
         w = np.asarray(sol["x"]).ravel()

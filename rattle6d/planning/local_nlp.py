@@ -118,7 +118,8 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
     Args:
         model: Stage Functions.
         cfg: Planner settings.
-        formulation: ``exact`` or ``projected``.
+        formulation: ``exact``, ``projected`` or ``tracking`` (no information
+            states; the gamma = 0 problem).
         constraints: World constraints (:mod:`rattle6d.planning.local_constraints`).
         warm: Interior-point start for warm starts (``cfg.warm_mu_init``,
             ``cfg.warm_bound_push``) instead of the cold one (``cfg.mu_init``, ...).
@@ -128,7 +129,10 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
     t0 = time.perf_counter()
     mode, nx, nu, ne = model.mode, model.nx, model.nu, model.neta
     n, ni, dt = cfg.horizon_steps, cfg.info_steps, cfg.dt_s
-    nz = model.nz_exact if formulation == "exact" else model.nz_projected
+    if formulation == "tracking":  # gamma = 0: no information states at all
+        ni, nz = -1, nx
+    else:
+        nz = model.nz_exact if formulation == "exact" else model.nz_projected
     solver_name = cfg.solver
     mu_init, push = (cfg.warm_mu_init, cfg.warm_bound_push) if warm else (cfg.mu_init,
                                                                           cfg.bound_push)
@@ -208,10 +212,10 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
             add_g(gt, lo, hi)
             break
         cost += track + ca.sum1(ca.DM(rw) * us[k] ** 2)
-        if k == ni:
+        if k == ni and formulation != "tracking":
             cost += gamma * _information_cost(model, cfg, formulation, z, f_prior_v, weights,
                                               floor, mu)  # fmt: skip
-    if ni == n:
+    if ni == n and formulation != "tracking":
         cost += gamma * _information_cost(model, cfg, formulation, zs[n], f_prior_v, weights,
                                           floor, mu)  # fmt: skip
     nlp = {"x": ca.vertcat(*w_list), "p": p, "f": cost, "g": ca.vertcat(*g_list)}
