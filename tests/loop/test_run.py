@@ -107,3 +107,17 @@ def test_bad_scenario_is_one_line_exit_two(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "goal.tolerance_m" in err[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_information_term_changes_the_plan_and_the_learning(short_scenario, short_run):
+    """Nominal (gamma = 0) vs info-aware between the same states on a short horizon."""
+    info, _ = short_run
+    nominal = rattle6d.run(short_scenario, seed=3, nominal=True)
+    assert nominal.summary["info_aware"] is False and nominal.summary["status"] == "reached"
+    first_info = info.outcome.trace.local_plans[0]
+    first_nominal = nominal.outcome.trace.local_plans[0]
+    np.testing.assert_allclose(first_info[0], first_nominal[0])  # same start state
+    assert np.max(np.abs(first_info - first_nominal)) > 5e-3  # the excitation moved the plan
+    assert info.outcome.trace.gamma[0] > 0 and max(nominal.outcome.trace.gamma) == 0
+    # and it pays: the rotational inertia is learnt better
+    assert info.summary["theta_std"]["Izz"] < nominal.summary["theta_std"]["Izz"]
