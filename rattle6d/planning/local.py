@@ -219,7 +219,7 @@ class LocalPlanner:
                 self.model, data["x_start"], data["waypoint"], data["named"], data["eta"],
                 self.u_max, cfg.dt_s, cfg.horizon_steps, 0.8 * cfg.horizon_steps * cfg.dt_s,
             )  # fmt: skip
-            if cfg.cold_start_gamma_zero and data["gamma"] > 0:
+            if cfg.presolve_gamma_zero and data["gamma"] > 0:
                 sol = self._solve(data, states, inputs, gamma=0.0, warm=False)
                 if sol["ok"]:
                     states, inputs, warm = sol["states"], sol["inputs"], True

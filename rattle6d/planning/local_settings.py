@@ -26,8 +26,9 @@ class LocalPlannerConfig:
         mode: ``"granite"`` (3-DOF) or ``"iss"`` (6-DOF).
         dt_s: Stage length [s] (authors: 0.3 s).
         horizon_steps: Number of stages N (authors: 40, i.e. 12 s).
-        info_horizon_steps: Stages that collect information (``None``: N); the
-            sensitivity and information states exist only on those stages.
+        info_horizon_steps: Stages that collect information (``None``: N for the
+            exact form, N / 2 for the projected one, measured faster and more
+            informative on 6-DOF); the information states exist only on those stages.
         formulation: ``"exact"`` (full information accumulator as a stage state),
             ``"projected"`` (criterion on the reference posterior's weighted eigenbasis,
             one accumulator per direction, re-computed each replan; see
@@ -60,8 +61,10 @@ class LocalPlannerConfig:
             iterate near the shifted plan). Measured on the 3-DOF problem: 0.1 / 1e-2
             cold and 1e-3 / 1e-4 warm gave the fewest iterations; a second solver is
             built for warm starts.
-        cold_start_gamma_zero: Cold start: solve with gamma = 0 first and start the
-            informative solve from it (the information term is non-convex).
+        cold_start_gamma_zero: Cold start: solve with gamma = 0 first (tracking-only
+            NLP) and start the informative solve from it (the information term is
+            non-convex). ``None``: on for the projected form (6-DOF cold 3.2 -> 1.1 s),
+            off for the exact one (3-DOF: no gain).
         expand: Expand the NLP to SX before solving (faster evaluations).
     """
 
@@ -99,7 +102,7 @@ class LocalPlannerConfig:
     bound_push: float = 1e-2
     warm_mu_init: float = 1e-3
     warm_bound_push: float = 1e-4
-    cold_start_gamma_zero: bool = False
+    cold_start_gamma_zero: bool | None = None
     expand: bool = True
 
     def __post_init__(self) -> None:
@@ -144,7 +147,18 @@ class LocalPlannerConfig:
     @property
     def info_steps(self) -> int:
         """Number of information stages."""
-        return self.horizon_steps if self.info_horizon_steps is None else self.info_horizon_steps
+        if self.info_horizon_steps is not None:
+            return self.info_horizon_steps
+        if self.resolved_formulation == "projected":
+            return max(1, self.horizon_steps // 2)
+        return self.horizon_steps
+
+    @property
+    def presolve_gamma_zero(self) -> bool:
+        """Whether a cold informative solve starts from a gamma = 0 solve."""
+        if self.cold_start_gamma_zero is not None:
+            return bool(self.cold_start_gamma_zero)
+        return self.resolved_formulation == "projected"
 
     def force_bounds(self) -> np.ndarray:
         """Per-axis force bound as a vector of the mode's size (2 or 3)."""
