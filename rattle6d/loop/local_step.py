@@ -9,8 +9,9 @@ import numpy as np
 
 from rattle6d.dynamics import FreeFlyerDynamics
 from rattle6d.estimation.ekf import Estimate
+from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF
 from rattle6d.model.robot import Robot
-from rattle6d.planning.gamma import build_gamma_schedule
+from rattle6d.planning.gamma import schedule_from_scenario
 from rattle6d.scenario import Scenario
 
 
@@ -63,6 +64,8 @@ class LocalStep:
         self._gplanner = global_planner
         self._ekf = ekf
         self._planner = self._build_planner() if global_planner is not None else None
+        full = NAMES_3DOF if self.mode == "granite" else NAMES_6DOF
+        self._est_index = [full.index(n) for n in ekf.names] if ekf is not None else []
         self.rejected_unsafe = 0
 
     def replace_global_planner(self, global_planner) -> None:
@@ -97,17 +100,20 @@ class LocalStep:
         """Information weight at time ``t_s`` (0 in nominal mode)."""
         if self.nominal or self._schedule is None:
             return 0.0
-        return float(self._schedule(t_s, estimate.covariance))
+        cov = None
+        if self.settings.gamma.kind == "covariance":
+            cov = self._named_covariance(estimate)[np.ix_(self._est_index, self._est_index)]
+        return float(self._schedule(t_s, cov))
 
     def _ensure_schedule(self, horizon_s: float) -> None:
         if self._schedule is not None and self._schedule_horizon == horizon_s:
             return
-        g = self.settings.gamma
         target = None
-        if g.kind == "covariance":
-            target = tuple(0.1 * float(v) for v in self.scenario.estimator.prior_std.values())
-        self._schedule = build_gamma_schedule(g.kind, g.gamma0, horizon_s,
-                                              g.time_constant_fraction, target)
+        if self.settings.gamma.kind == "covariance":
+            # precision floor: a tenth of the prior std of each estimated parameter
+            prior = self.scenario.estimator.prior_std
+            target = tuple(0.1 * float(prior[n]) for n in self._ekf.names)
+        self._schedule = schedule_from_scenario(self.settings.gamma, horizon_s, target)
         self._schedule_horizon = horizon_s
 
     # ---- planning ------------------------------------------------------------------------
@@ -137,11 +143,15 @@ class LocalStep:
 
         Parameters the filter does not estimate count as known (tiny variance).
         """
-        cov = self._ekf.coordinates.named_covariance(estimate.coordinates, estimate.covariance)
-        cov = 0.5 * (cov + cov.T)
+        cov = self._named_covariance(estimate)
         known = np.diag(cov) <= 0.0
         cov = cov + np.diag(np.where(known, 1e-12, 1e-15 * np.abs(np.diag(cov)).max()))
         return np.linalg.inv(cov)
+
+    def _named_covariance(self, estimate: Estimate) -> np.ndarray:
+        """Covariance of the mode's full named vector (delta method, symmetrised)."""
+        cov = self._ekf.coordinates.named_covariance(estimate.coordinates, estimate.covariance)
+        return 0.5 * (cov + cov.T)
 
     def _is_free(self, states: np.ndarray) -> bool:
         from rattle6d.loop.world_constraints import plan_is_free

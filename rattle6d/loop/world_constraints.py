@@ -9,6 +9,8 @@ state and between states, before the loop uses it.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from rattle6d.planning.local_constraints import (
@@ -57,7 +59,7 @@ def plan_is_free(collision_world, positions_m: np.ndarray, dim: int, z_plane_m: 
     so a plan cannot cut through a thin wall between two stages.
     """
     pts = np.asarray(positions_m, dtype=float)[:, :dim]
-    for a, b in zip(pts[:-1], pts[1:], strict=True):
+    for a, b in itertools.pairwise(pts):
         n = max(1, int(np.ceil(np.linalg.norm(b - a) / step_m)))
         for s in np.linspace(0.0, 1.0, n + 1):
             p = a + s * (b - a)

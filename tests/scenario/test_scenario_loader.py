@@ -86,7 +86,8 @@ def test_iss_scenarios_import_nasa_zones():
     assert box.min_m[1] == pytest.approx(-11.3668) and box.max_m[1] == pytest.approx(-10.0326)
     assert s.start.position_m == (10.8, -9.6, 4.8)
     assert s.goal.position_m == (10.8, -7.75, 5.2)
-    assert s.estimator.parameters == ("m", "cx", "cy", "cz", "Ixx", "Iyy", "Izz")
+    assert s.estimator.parameters == ("m", "cx", "cy", "cz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz",
+                                      "Iyz")
 
 
 def test_clutter_is_regenerated_from_its_seed():
