@@ -6,8 +6,10 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from rattle6d.dynamics import FreeFlyerDynamics
+from rattle6d.dynamics.state import rotation_world_body
 from rattle6d.estimation.ekf import Estimate
 from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF
 from rattle6d.model.robot import Robot
@@ -216,16 +218,10 @@ def _footprint_radius(robot: Robot, dim: int) -> float:
 
 
 def _start_attitude(scenario: Scenario) -> np.ndarray:
-    qx, qy, qz, qw = np.asarray(scenario.start.attitude_quat_xyzw, dtype=float)
-    return np.array([
-        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
-        [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
-        [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)],
-    ])
+    q = np.asarray(scenario.start.attitude_quat_xyzw, dtype=float)
+    return rotation_world_body("iss", np.r_[0.0, 0.0, 0.0, q])
 
 
 def _quat_from_rotation(rot: np.ndarray) -> np.ndarray:
-    import pinocchio as pin
-
     q = pin.Quaternion(rot)
     return np.array([q.x, q.y, q.z, q.w])

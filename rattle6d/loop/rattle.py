@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rattle6d.dynamics import FreeFlyerDynamics
+from rattle6d.dynamics.state import rotation_world_body, velocity_world
 from rattle6d.estimation.adapters import ekf_settings_from_scenario, prior_from_scenario
 from rattle6d.estimation.ekf import Estimate, ParameterEkf
 from rattle6d.loop.bridge import start_state
@@ -130,7 +131,7 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
     dynamics = FreeFlyerDynamics(mode, "named")
     gplanner = build_global_planner(scenario, robot.collision_parts, mass_kg=prior.mass_kg)
     dim = gplanner.dim
-    gplan = gplanner.solve(x0[:dim] if mode == "iss" else x0[:2], _world_velocity(mode, x0),
+    gplan = gplanner.solve(x0[:dim] if mode == "iss" else x0[:2], velocity_world(mode, x0),
                            scenario.goal, seed=seed + scenario.planner.seed)
     counters = LoopCounters()
     trace = LoopTrace()
@@ -167,7 +168,7 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
                                              mass_kg=float(ekf.estimate().parameters.mass_kg))
             counters.global_replans += 1
             x_now = truth.state
-            new_plan = gplanner.solve(x_now[:dim], _world_velocity(mode, x_now), scenario.goal,
+            new_plan = gplanner.solve(x_now[:dim], velocity_world(mode, x_now), scenario.goal,
                                       seed=seed + scenario.planner.seed + counters.global_replans)
             if new_plan.solved:
                 gplan = new_plan
@@ -224,14 +225,14 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
         _record(trace, truth, x_meas, u, est, est_index, local.gamma_at(t, est))
         if k % max(1, round(0.5 / ctrl_dt)) == 0 or k == 1:
             clearance = gplanner.bare.clearance(_position3(truth.state, mode, gplanner.z_plane_m),
-                                                _rotation(truth.state, mode)).distance_m
+                                                rotation_world_body(mode, truth.state)).distance_m
             trace.clearance_m.append(clearance)
             if clearance < 0:
                 status = "collision"
                 break
         x_true = truth.state
         if (np.linalg.norm(x_true[:dim] - goal_p) <= scenario.goal.tolerance_m
-                and np.linalg.norm(_world_velocity(mode, x_true)) <= 0.02):
+                and np.linalg.norm(velocity_world(mode, x_true)) <= 0.02):
             status, t_goal = "reached", truth.time_s
             break
         if progress is not None:
@@ -289,25 +290,6 @@ def _safe_state(mode: str, x_meas: np.ndarray, fallback: np.ndarray) -> np.ndarr
     """The measurement, or (before the first valid one) the known start state."""
     x = np.asarray(x_meas, dtype=float)
     return x if np.all(np.isfinite(x)) else np.asarray(fallback, dtype=float)
-
-
-def _world_velocity(mode: str, x: np.ndarray) -> np.ndarray:
-    if mode == "granite":
-        c, s = np.cos(x[2]), np.sin(x[2])
-        return np.array([c * x[3] - s * x[4], s * x[3] + c * x[4]])
-    return _rotation(x, mode) @ x[7:10]
-
-
-def _rotation(x: np.ndarray, mode: str) -> np.ndarray:
-    if mode == "granite":
-        c, s = np.cos(x[2]), np.sin(x[2])
-        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    qx, qy, qz, qw = x[3:7] / np.linalg.norm(x[3:7])
-    return np.array([
-        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
-        [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
-        [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)],
-    ])
 
 
 def _position3(x: np.ndarray, mode: str, z_plane_m: float) -> np.ndarray:
