@@ -30,3 +30,14 @@ def test_ci_runs_the_readme_commands_verbatim():
     assert lines == quick_start_commands()
     assert 'bash -euo pipefail -c "$step1"' in script
     assert 'bash -euo pipefail -c "$step2"' in script
+
+
+def test_readme_paper_table_matches_the_stored_comparison():
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    from reproduce_paper import RESULT, readme_block, render
+
+    data = __import__("json").loads(RESULT.read_text())
+    assert readme_block((ROOT / "README.md").read_text()) == render(data)
+    assert len(data["info_aware"]) == len(data["nominal"]) == len(data["seeds"]) >= 10

@@ -88,6 +88,8 @@ class LoopOutcome:
     truth_final: object
     crlb_efficiency: float
     nees: float = float("nan")
+    setup_s: float = 0.0
+    loop_s: float = 0.0
 
 
 def _named_index(mode: str, names: tuple[str, ...]) -> list[int]:
@@ -159,6 +161,7 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
     plan_t0, plan_states, plan_inputs = 0.0, None, None
     k = 0
     u = u_prev = np.zeros(dynamics.nu)
+    setup_s = time.perf_counter() - wall0  # models, solvers and the first global plan
     while truth.time_s < run.time_limit_s - 1e-9:
         t = truth.time_s
         # -- world changes: global replan with the latest estimate ------------------------
@@ -237,6 +240,7 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
             break
         if progress is not None:
             progress(truth.time_s, "info" if local.gamma_at(t, est) > 0 else "track", est)
+    loop_s = time.perf_counter() - wall0 - setup_s
     est = ekf.estimate()
     eff = _crlb_efficiency(ekf, prior, truth, trace)
     try:
@@ -244,7 +248,8 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
     except Exception:
         nees = float("nan")
     return LoopOutcome(status, t_goal, trace, counters, time.perf_counter() - wall0,
-                       truth.time_s, names, est, gplan, robot, truth, eff, nees)
+                       truth.time_s, names, est, gplan, robot, truth, eff, nees, setup_s,
+                       loop_s)
 
 
 def _crlb_efficiency(ekf: ParameterEkf, prior, truth: TruthSimulator, trace: LoopTrace) -> float:

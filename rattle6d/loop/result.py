@@ -122,7 +122,12 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
         "crlb_efficiency": outcome.crlb_efficiency,
         "min_clearance_m": float(np.min(tr.clearance_m)) if tr.clearance_m else None,
         "wall_time_s": outcome.wall_time_s,
-        "real_time_factor": outcome.sim_time_s / max(outcome.wall_time_s, 1e-9),
+        "setup_s": outcome.setup_s,
+        "loop_s": outcome.loop_s,
+        # simulated time per wall time of the closed loop (no setup, no post-processing) ...
+        "real_time_factor": outcome.sim_time_s / max(outcome.loop_s, 1e-9),
+        # ... and of the whole run, setup included
+        "real_time_factor_with_setup": outcome.sim_time_s / max(outcome.wall_time_s, 1e-9),
         "local_plan_ms": _stats(c.local_plan_ms),
         "nmpc_ms": _stats(c.nmpc_ms),
         "fallbacks": {

@@ -90,7 +90,9 @@ def print_summary(s: dict) -> None:
     rows = [("status", s["status"]), ("time to goal [s]", _fmt(s["time_to_goal_s"])),
             ("fuel [N s]", _fmt(s["fuel_Ns"])), ("info-aware", s["info_aware"]),
             ("min clearance [m]", _fmt(s["min_clearance_m"])),
-            ("real-time factor", _fmt(s["real_time_factor"])),
+            ("real-time factor", f"{_fmt(s['real_time_factor'])} (loop), "
+                                 f"{_fmt(s['real_time_factor_with_setup'])} (with "
+                                 f"{_fmt(s['setup_s'])} s setup)"),
             ("NMPC median / p95 [ms]", f"{_fmt(s['nmpc_ms']['median'])} / "
                                        f"{_fmt(s['nmpc_ms']['p95'])}"),
             ("local plan median [ms]", _fmt(s["local_plan_ms"]["median"])),
