@@ -83,7 +83,7 @@ class LocalStep:
 
     def _build_planner(self):
         """The info-aware planner, built once (its solver takes everything at run time)."""
-        from rattle6d.loop.world_constraints import local_constraints
+        from rattle6d.loop.world_constraints import inflation_radius_m, local_constraints
         from rattle6d.planning.local import LocalPlanner
         from rattle6d.planning.local_settings import config_from_scenario
 
@@ -94,7 +94,7 @@ class LocalStep:
         )
         gp = self._gplanner
         cons = local_constraints(self.scenario.world, gp.region, self.dim,
-                                 _footprint_radius(self.robot, self.dim))
+                                 inflation_radius_m(self.robot, self.dim))
         return LocalPlanner(config, cons)
 
     # ---- gamma ---------------------------------------------------------------------------
@@ -134,9 +134,13 @@ class LocalStep:
         plan = self._planner.plan(x_now, waypoint, estimate.named, self._prior_information(
             estimate), gamma)  # fmt: skip
         ms = (time.perf_counter() - t0) * 1e3
-        if plan.fallback_used in ("braking", "hold") or not self._is_free(plan.states):
-            self.rejected_unsafe += int(plan.fallback_used not in ("braking", "hold"))
+        if plan.fallback_used not in (None, "gamma_zero"):
+            # the planner's own fallbacks (shifted previous plan, braking, hold) would stall
+            # the robot; the global segment is dynamically feasible and collision checked
             return LocalResult(*segment, ms, True, f"{plan.status}: global segment", gamma)
+        if not self._is_free(plan.states):
+            self.rejected_unsafe += 1
+            return LocalResult(*segment, ms, True, "unsafe plan: global segment", gamma)
         return LocalResult(plan.states, plan.inputs, ms, not plan.success,
                            plan.fallback_used or plan.status, plan.gamma)
 
@@ -201,20 +205,6 @@ class LocalStep:
     def crlb_efficiency(self, ekf, trace) -> float:
         """tr(P_final) / tr(CRLB) along the executed trajectory (not available here)."""
         return float("nan")
-
-
-def _footprint_radius(robot: Robot, dim: int) -> float:
-    """Radius around CM0 holding every collision part (in the plane for 3-DOF)."""
-    radius = 0.0
-    for part in robot.collision_parts:
-        part.geometry.computeLocalAABB()
-        lo = np.asarray(part.geometry.aabb_local.min_)
-        hi = np.asarray(part.geometry.aabb_local.max_)
-        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                            for z in (lo[2], hi[2])])  # fmt: skip
-        world = corners @ part.placement_in_body[:3, :3].T + part.placement_in_body[:3, 3]
-        radius = max(radius, float(np.linalg.norm(world[:, :dim], axis=1).max()))
-    return radius
 
 
 def _start_attitude(scenario: Scenario) -> np.ndarray:

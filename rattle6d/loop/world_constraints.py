@@ -15,6 +15,7 @@ import numpy as np
 
 from rattle6d.planning.local_constraints import (
     BoxKeepIn,
+    BoxKeepOut,
     CylinderKeepOut,
     EllipsoidKeepOut,
     sphere_keep_out,
@@ -37,7 +38,10 @@ def local_constraints(world, region, dim: int, radius_m: float) -> list:
             cons.append(sphere_keep_out(c, ob.radius_m + radius_m))
             continue
         rot = rotation_from_rpy(ob.rpy_rad)
-        if isinstance(ob, EllipsoidObstacle | BoxObstacle):
+        if isinstance(ob, BoxObstacle) and _axis_aligned(rot):
+            half = np.abs(rot) @ (np.asarray(ob.size_m) / 2)
+            cons.append(BoxKeepOut(c - half[:dim] - radius_m, c + half[:dim] + radius_m))
+        elif isinstance(ob, EllipsoidObstacle | BoxObstacle):
             half = (np.asarray(ob.radii_m) if isinstance(ob, EllipsoidObstacle)
                     else np.asarray(ob.size_m) / 2 * np.sqrt(dim))  # box inside this ellipsoid
             if dim == 2:
@@ -49,6 +53,30 @@ def local_constraints(world, region, dim: int, radius_m: float) -> list:
             cons.append(CylinderKeepOut(c, ob.radius_m + radius_m, ob.length_m / 2 + radius_m,
                                         **kwargs))
     return cons
+
+
+def _axis_aligned(rot: np.ndarray) -> bool:
+    """Whether a rotation only permutes / flips the axes."""
+    return bool(np.allclose(np.abs(rot), np.round(np.abs(rot)), atol=1e-9))
+
+
+def inflation_radius_m(robot, dim: int) -> float:
+    """Inflation of the smooth obstacle constraints: the robot's half width.
+
+    The half of the narrowest side of the robot's footprint box (centred on CM0):
+    less conservative than the bounding radius, so narrow passages that the
+    exact global planner found stay open; the exact Coal re-check of every plan
+    (:func:`plan_is_free`) keeps it safe.
+    """
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for part in robot.collision_parts:
+        part.geometry.computeLocalAABB()
+        a, b = np.asarray(part.geometry.aabb_local.min_), np.asarray(part.geometry.aabb_local.max_)
+        corners = np.array([[x, y, z] for x in (a[0], b[0]) for y in (a[1], b[1])
+                            for z in (a[2], b[2])])  # fmt: skip
+        world = corners @ part.placement_in_body[:3, :3].T + part.placement_in_body[:3, 3]
+        lo, hi = np.minimum(lo, world.min(axis=0)), np.maximum(hi, world.max(axis=0))
+    return float(np.min(np.minimum(-lo[:dim], hi[:dim])))
 
 
 def plan_is_free(collision_world, positions_m: np.ndarray, dim: int, z_plane_m: float,

@@ -121,3 +121,14 @@ def test_information_term_changes_the_plan_and_the_learning(short_scenario, shor
     assert info.outcome.trace.gamma[0] > 0 and max(nominal.outcome.trace.gamma) == 0
     # and it pays: the rotational inertia is learnt better
     assert info.summary["theta_std"]["Izz"] < nominal.summary["theta_std"]["Izz"]
+
+
+def test_room_scenario_goes_through_the_narrow_opening_without_collision():
+    """The paper's "test setup" room: every local plan is re-checked against Coal."""
+    scenario = rattle6d.load_scenario(ROOT / "scenarios" / "granite_room.toml")
+    result = rattle6d.run(scenario, seed=0)
+    s = result.summary
+    assert s["status"] == "reached", s["status"]
+    assert s["min_clearance_m"] > 0
+    x = np.asarray(result.outcome.trace.x_true)
+    assert x[0, 0] > 0.2 > x[-1, 0]  # crossed the wall at x = 0.2 m
