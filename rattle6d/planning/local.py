@@ -122,6 +122,14 @@ class LocalPlanner:
         self.criterion_fn = build_criterion_function(self.neta, config.criterion)
         self.u_max = np.r_[config.force_bounds(), config.torque_bounds()]
         self._previous: LocalPlan | None = None
+        self._nlp_capped: BuiltNlp | None = None
+        x_sym, u_sym = ca.MX.sym("x", self.model.nx), ca.MX.sym("u", self.model.nu)
+        e_sym = ca.MX.sym("eta", self.neta)
+        step = ca.Function("step_dt", [x_sym, u_sym, e_sym],
+                           [self.model.step(x_sym, u_sym, e_sym, config.dt_s)])  # fmt: skip
+        self._rollout_fn = step.mapaccum("rollout", config.horizon_steps, [0], [0])
+        if config.warm_iteration_cap is not None:  # built now: no first-replan hiccup
+            self._capped_nlp()
         self._last_eta: np.ndarray | None = None
 
     # ---- public -----------------------------------------------------------------------
@@ -213,6 +221,15 @@ class LocalPlanner:
             prev = self._previous
             states, inputs, _ = shifted(prev.states, prev.inputs, data["x_start"], self.model)
             warm = True
+            if cfg.warm_iteration_cap is not None and data["gamma"] > 0:
+                sol = self._solve(data, states, inputs, data["gamma"], warm=True,
+                                  nlp=self._capped_nlp())  # fmt: skip
+                if sol["ok"]:
+                    plan = self._result(data, sol, "solved", None, t0)
+                    self._previous = plan
+                    return plan
+                if np.all(np.isfinite(sol["inputs"])) and np.all(np.isfinite(sol["states"])):
+                    states, inputs = sol["states"], sol["inputs"]  # continue from it
         else:
             warm = False
             states, inputs = pd_rollout(
@@ -295,12 +312,37 @@ class LocalPlanner:
             w0[idx] = np.clip(inputs[k], -self.u_max, self.u_max)
         return w0
 
-    def _solve(self, data: dict, states, inputs, gamma: float, warm: bool) -> dict:
+    def _capped_nlp(self) -> BuiltNlp:
+        """The warm solver capped at ``warm_iteration_cap`` (built on first use)."""
+        if self._nlp_capped is None:
+            self._nlp_capped = build_nlp(self.model, self.config, self.formulation,
+                                         self.constraints, warm=True,
+                                         max_iter=self.config.warm_iteration_cap)  # fmt: skip
+        return self._nlp_capped
+
+    def _rollout(self, x_start: np.ndarray, inputs: np.ndarray, eta: np.ndarray) -> np.ndarray:
+        x = np.asarray(self._rollout_fn(x_start, inputs.T, eta)).T
+        return np.vstack([x_start[None, :], x])
+
+    def _accept_capped(self, nlp: BuiltNlp, data: dict, inputs, proj, p) -> dict | None:
+        """A capped iterate's inputs, re-simulated; ``None`` unless every constraint holds."""
+        inputs = np.clip(inputs, -self.u_max, self.u_max)
+        states = self._rollout(data["x_start"], inputs, data["eta"])
+        if not np.all(np.isfinite(states)):
+            return None
+        w = self._pack(nlp, data, states, inputs, proj)
+        g = np.asarray(nlp.constraint_fn(w, p)).ravel()
+        viol = float(np.max(np.r_[0.0, nlp.lbg - g, g - nlp.ubg]))
+        if not viol <= FEASIBILITY_TOL:
+            return None
+        return {"states": states, "inputs": inputs, "violation": viol}
+
+    def _solve(self, data: dict, states, inputs, gamma: float, warm: bool,
+               nlp: BuiltNlp | None = None) -> dict:  # fmt: skip
         tracking = gamma == 0.0
-        if tracking:
-            nlp = self.nlp_tracking[warm]
-        else:
-            nlp = self.nlp_warm if warm else self.nlp
+        capped = nlp is not None
+        if nlp is None:
+            nlp = self.nlp_tracking[warm] if tracking else (self.nlp_warm if warm else self.nlp)
         proj = (self._directions(data, states, inputs)
                 if self.formulation == "projected" and not tracking else None)  # fmt: skip
         p = self._parameters(data, gamma, proj)
@@ -322,6 +364,13 @@ class LocalPlanner:
             status = "solver_failed"
         states_out = np.array([w[idx[: self.model.nx]] for idx in nlp.z_index])
         inputs_out = np.array([w[idx] for idx in nlp.u_index])
+        if capped and not ok and finite:
+            accepted = self._accept_capped(nlp, data, inputs_out, proj, p)
+            if accepted is not None:  # RTI-like: feasible after the capped iterations
+                ok, status = True, "solved"
+                states_out, inputs_out = accepted["states"], accepted["inputs"]
+                message = (f"capped at {nlp.solver.stats().get('iter_count', -1)} iterations "
+                           f"(re-simulated violation {accepted['violation']:.1e})")
         return {"ok": ok, "status": status, "message": message, "states": states_out,
                 "inputs": inputs_out, "iterations": int(stats.get("iter_count", -1)),
                 "gamma": gamma}  # fmt: skip

@@ -155,6 +155,7 @@ class InformationModel:
         if std.shape != (self.nv,) or np.any(std <= 0):
             raise ValueError(f"measurement_std must be {self.nv} values > 0; got {std}")
         self.info_weight = 1.0 / std**2
+        self._rollouts: dict[int, ca.Function] = {}
         self.nz_exact = self.nx + self.nv * self.neta + self.nvech
         self.nz_projected = self.nx + (self.nv + 1) * self.nr
 
@@ -231,15 +232,23 @@ class InformationModel:
             ``(S, F)``: sensitivities (steps+1, nv, neta) and information (neta, neta).
         """  # fmt: skip
         n = inputs.shape[0] if steps is None else steps
-        s = np.zeros((self.nv, self.neta))
-        out = [s]
-        info = np.zeros((self.neta, self.neta))
-        for k in range(n):
-            s = np.asarray(self.sensitivity_step(states[k, self.velocity], inputs[k], eta,
-                                                 dt_s, s))  # fmt: skip
-            out.append(s)
-            info += s.T @ (self.info_weight[:, None] * s)
-        return np.array(out), info
+        nv, ne = self.nv, self.neta
+        if n == 0:
+            return np.zeros((1, nv, ne)), np.zeros((ne, ne))
+        roll = self._rollouts.get(n)
+        if roll is None:  # one mapaccum Function per length (a Python loop costs ~4 ms)
+            s_acc = ca.MX.sym("S", nv * ne)
+            v, u = ca.MX.sym("v", nv), ca.MX.sym("u", self.nu)
+            eta_s, dt = ca.MX.sym("eta", ne), ca.MX.sym("dt")
+            s_next = ca.vec(self.sensitivity_step(v, u, eta_s, dt,
+                                                  ca.reshape(s_acc, nv, ne)))  # fmt: skip
+            one = ca.Function("sens", [s_acc, v, u, eta_s, dt], [s_next])
+            roll = self._rollouts[n] = one.mapaccum("sens_rollout", n)
+        sens = np.asarray(roll(np.zeros(nv * ne), states[:n, self.velocity].T, inputs[:n].T,
+                               eta, dt_s))  # fmt: skip
+        s_k = sens.T.reshape(n, ne, nv).transpose(0, 2, 1)  # column-major vec -> (n, nv, ne)
+        info = np.einsum("kia,i,kib->ab", s_k, self.info_weight, s_k)
+        return np.concatenate([np.zeros((1, nv, ne)), s_k]), info
 
     def dynamics_step(self, x: np.ndarray, u: np.ndarray, eta: np.ndarray,
                       dt_s: float) -> np.ndarray:

@@ -35,6 +35,7 @@ class BuiltNlp:
         z_index: Per stage, indices of ``z_k`` in ``w``; u_index likewise for ``u_k``.
         lbx, ubx, lbg, ubg: Bounds (numpy).
         build_time_s: Time spent building [s].
+        constraint_fn: ``(w, p) -> g`` (expanded), to check an iterate's feasibility.
     """
 
     solver: ca.Function
@@ -48,6 +49,7 @@ class BuiltNlp:
     lbg: np.ndarray
     ubg: np.ndarray
     build_time_s: float
+    constraint_fn: ca.Function | None = None
 
 
 def _state_error(mode: str, x, xg, cfg: LocalPlannerConfig):
@@ -112,7 +114,8 @@ def _information_cost(model, cfg, formulation, z, f_prior_v, weights, floor, mu)
 
 
 def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str,
-              constraints=(), warm: bool = False) -> BuiltNlp:  # fmt: skip
+              constraints=(), warm: bool = False,
+              max_iter: int | None = None) -> BuiltNlp:  # fmt: skip
     """Build the stage-structured NLP and its solver (once).
 
     Args:
@@ -123,6 +126,8 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
         constraints: World constraints (:mod:`rattle6d.planning.local_constraints`).
         warm: Interior-point start for warm starts (``cfg.warm_mu_init``,
             ``cfg.warm_bound_push``) instead of the cold one (``cfg.mu_init``, ...).
+        max_iter: Iteration cap (default ``cfg.max_iter``); a capped solver is
+            built for the RTI-like receding-horizon warm starts.
     """
     import time
 
@@ -219,7 +224,7 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
         cost += gamma * _information_cost(model, cfg, formulation, zs[n], f_prior_v, weights,
                                           floor, mu)  # fmt: skip
     nlp = {"x": ca.vertcat(*w_list), "p": p, "f": cost, "g": ca.vertcat(*g_list)}
-    max_iter = cfg.max_iter
+    max_iter = cfg.max_iter if max_iter is None else int(max_iter)
     if solver_name == "fatrop":
         opts = {"structure_detection": "auto", "equality": equality, "expand": cfg.expand,
                 "print_time": False, "fatrop": {"print_level": 0, "max_iter": max_iter,
@@ -231,12 +236,13 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
                 "ipopt": {"print_level": 0, "max_iter": max_iter, "tol": cfg.tol,
                           "sb": "yes", "mu_init": mu_init,
                           "bound_push": push, "bound_frac": push}}  # fmt: skip
-    name = f"local_{formulation}_{solver_name}_{'warm' if warm else 'cold'}"
+    name = f"local_{formulation}_{solver_name}_{'warm' if warm else 'cold'}_{max_iter}"
     solver = ca.nlpsol(name, solver_name, nlp, opts)
+    constraint_fn = ca.Function(f"{name}_g", [nlp["x"], p], [nlp["g"]]).expand()
     return BuiltNlp(
         solver=solver, formulation=formulation, nw=offset, np_=p.shape[0],
         z_index=z_index, u_index=u_index,
         lbx=np.concatenate(lbx), ubx=np.concatenate(ubx),
         lbg=np.concatenate(lbg), ubg=np.concatenate(ubg),
-        build_time_s=time.perf_counter() - t0,
+        build_time_s=time.perf_counter() - t0, constraint_fn=constraint_fn,
     )  # fmt: skip

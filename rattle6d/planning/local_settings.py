@@ -61,6 +61,11 @@ class LocalPlannerConfig:
             iterate near the shifted plan). Measured on the 3-DOF problem: 0.1 / 1e-2
             cold and 1e-3 / 1e-4 warm gave the fewest iterations; a second solver is
             built for warm starts.
+        warm_iteration_cap: Receding-horizon warm starts with gamma > 0 (a previous
+            plan exists): iteration cap of a first, RTI-like solve. Its plan is kept
+            when the inputs' re-simulated trajectory meets every constraint
+            (violation <= the planner's feasibility tolerance), else the uncapped
+            solve continues from it. ``None``: no cap.
         cold_start_gamma_zero: Cold start: solve with gamma = 0 first (tracking-only
             NLP) and start the informative solve from it (the information term is
             non-convex). ``None``: on for the projected form (6-DOF cold 3.2 -> 1.1 s),
@@ -102,6 +107,7 @@ class LocalPlannerConfig:
     bound_push: float = 1e-2
     warm_mu_init: float = 1e-3
     warm_bound_push: float = 1e-4
+    warm_iteration_cap: int | None = 6
     cold_start_gamma_zero: bool | None = None
     expand: bool = True
 
@@ -115,6 +121,9 @@ class LocalPlannerConfig:
             raise PlanningError(
                 f"info_horizon_steps must be in 1..{self.horizon_steps}; got {ni}"
             )
+        cap = self.warm_iteration_cap
+        if cap is not None and not 1 <= cap <= self.max_iter:
+            raise PlanningError(f"warm_iteration_cap must be in 1..{self.max_iter}; got {cap}")
         if self.formulation not in ("exact", "projected", "auto"):
             raise PlanningError(
                 f"formulation {self.formulation!r}; allowed: exact, projected, auto"
