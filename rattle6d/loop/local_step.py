@@ -166,6 +166,14 @@ class LocalStep:
         return plan_is_free(gp.collision, states[:, : self.dim], self.dim, gp.z_plane_m,
                             gp.step_m)
 
+    def deviation_m(self, gplan, x_now: np.ndarray) -> float:
+        """Distance of the robot from the rest of the global plan [m]."""
+        times, states = gplan.sample(0.5)
+        ahead = states[times >= self._progress_s - 1e-9, : self.dim]
+        if not len(ahead):
+            return 0.0
+        return float(np.min(np.linalg.norm(ahead - x_now[: self.dim], axis=1)))
+
     def _advance_progress(self, gplan, x_now: np.ndarray) -> None:
         """Move the progress time to the waypoint nearest the robot (never backwards)."""
         times = gplan.waypoint_times_s

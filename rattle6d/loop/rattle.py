@@ -35,6 +35,9 @@ from rattle6d.sim.truth import TruthSimulator
 
 Progress = Callable[[float, str, Estimate], None]
 
+#: Distance from the global plan beyond which it counts as invalid and is replanned [m].
+REPLAN_DEVIATION_M = 0.3
+
 
 @dataclass
 class LoopTrace:
@@ -164,10 +167,14 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
     setup_s = time.perf_counter() - wall0  # models, solvers and the first global plan
     while truth.time_s < run.time_limit_s - 1e-9:
         t = truth.time_s
-        # -- world changes: global replan with the latest estimate ------------------------
+        # -- world changes or an invalid plan: global replan with the latest estimate ----
+        new_obstacles = []
         while obstacle_events and obstacle_events[0].time_s <= t + 1e-9:
-            ev = obstacle_events.pop(0)
-            gplanner = gplanner.with_changes(extra_obstacles=(ev.obstacle,),
+            new_obstacles.append(obstacle_events.pop(0).obstacle)
+        deviated = (t >= next_local - 1e-9
+                    and local.deviation_m(gplan, truth.state) > REPLAN_DEVIATION_M)
+        if new_obstacles or deviated:
+            gplanner = gplanner.with_changes(extra_obstacles=tuple(new_obstacles),
                                              mass_kg=float(ekf.estimate().parameters.mass_kg))
             counters.global_replans += 1
             x_now = truth.state
@@ -180,6 +187,8 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
                 next_local = t  # replan locally on the new global plan now
             else:
                 counters.global_failures += 1
+                if new_obstacles:
+                    local.replace_global_planner(gplanner)  # at least respect the new world
         # -- model update --------------------------------------------------------------
         if t >= next_model_update - 1e-9:
             theta_used = ekf.estimate().named.copy()

@@ -132,3 +132,27 @@ def test_room_scenario_goes_through_the_narrow_opening_without_collision():
     assert s["min_clearance_m"] > 0
     x = np.asarray(result.outcome.trace.x_true)
     assert x[0, 0] > 0.2 > x[-1, 0]  # crossed the wall at x = 0.2 m
+
+
+def test_scripted_obstacle_triggers_a_global_replan_and_is_avoided(tmp_path):
+    text = (ROOT / "scenarios" / "granite_payload.toml").read_text() + """
+[[run.obstacle_events]]
+time_s = 4.0
+obstacle = { type = "sphere", center_m = [-0.35, 0.1], radius_m = 0.04, name = "dropped tool" }
+"""
+    path = tmp_path / "granite_obstacle.toml"
+    path.write_text(text)
+    scenario = rattle6d.load_scenario(path)
+    result = rattle6d.run(scenario, seed=0)
+    s = result.summary
+    assert s["fallbacks"]["global_replans"] >= 1
+    assert s["fallbacks"]["global_replan_failures"] == 0
+    assert len(result.outcome.trace.global_plans) >= 2
+    assert s["status"] == "reached" and s["min_clearance_m"] > 0
+    # min_clearance_m after the event is measured in a world that holds the tool; and
+    # CM0 itself never came near it
+    from rattle6d.scenario.world import SphereObstacle
+
+    final_xy = np.asarray(result.outcome.trace.x_true)[:, :2]
+    tool = SphereObstacle((-0.35, 0.1, 0.0), (0, 0, 0), 0.04)
+    assert np.min(np.linalg.norm(final_xy - np.asarray(tool.center_m[:2]), axis=1)) > 0.04
