@@ -72,6 +72,7 @@ class LoopCounters:
     global_failures: int = 0
     rejected_measurements: int = 0
     skipped_measurements: int = 0
+    payload_changes: int = 0
 
 
 @dataclass
@@ -218,6 +219,7 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
         counters.nmpc_fallbacks += int(bool(step.fallback))
         # -- truth simulation and estimation ---------------------------------------------
         ekf.predict_to(t, u_prev)  # the previous command acted up to now
+        n_events = len(truth.events)
         for m in truth.step(u, ctrl_dt):
             twist = m.twist_body if m.valid else None
             if inject is not None and inject("measurement", m.time_s) and twist is not None:
@@ -231,6 +233,12 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
                 trace.sensor_t_s.append(m.time_s)
                 trace.sensor_twist.append(m.twist_body.copy())
                 trace.sensor_u.append(u.copy())
+        if len(truth.events) > n_events:
+            # a scripted grasp / release / swap: the robot knows, learning starts again
+            ekf.reinflate(scale=1.0)
+            theta_used = ekf.estimate().named.copy()
+            counters.payload_changes += 1
+            next_local = truth.time_s
         u_prev = u
         k += 1
         est = ekf.estimate()

@@ -137,6 +137,7 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
             "global_replan_failures": c.global_failures,
             "rejected_measurements": c.rejected_measurements,
             "skipped_measurements": c.skipped_measurements,
+            "payload_changes": c.payload_changes,
         },
         "estimator_counters": _counters(est),
     }

@@ -156,3 +156,33 @@ obstacle = { type = "sphere", center_m = [-0.35, 0.1], radius_m = 0.04, name = "
     final_xy = np.asarray(result.outcome.trace.x_true)[:, :2]
     tool = SphereObstacle((-0.35, 0.1, 0.0), (0, 0, 0), 0.04)
     assert np.min(np.linalg.norm(final_xy - np.asarray(tool.center_m[:2]), axis=1)) > 0.04
+
+
+def test_payload_grasped_mid_run_restarts_learning(tmp_path):
+    text = SHORT.read_text().replace(
+        'attachments = ["carriage.urdf", "granite_payload.urdf"]\npayload = "granite_payload.urdf"',
+        'attachments = ["carriage.urdf"]',
+    ) + """
+[[simulator.payload_events]]
+time_s = 6.0
+payload = "granite_payload.urdf"
+"""
+    path = tmp_path / "grasp.toml"
+    path.write_text(text)
+    result = rattle6d.run(rattle6d.load_scenario(path), seed=2)
+    s = result.summary
+    assert s["status"] == "reached"
+    assert s["fallbacks"]["payload_changes"] == 1
+    assert s["estimator_counters"]["reinflations"] == 1
+    tr = result.outcome.trace
+    t = np.asarray(tr.t_s)
+    m_true = np.asarray(tr.theta_true)[:, 0]
+    assert m_true[t < 5.9].max() == pytest.approx(19.568, abs=1e-3)
+    assert m_true[-1] == pytest.approx(31.368, abs=1e-3)
+    m_est = np.asarray(tr.theta_est)[:, 0]
+    std = np.asarray(tr.theta_std)[:, 0]
+    before = np.argmax(t >= 5.9)
+    after = np.argmax(t >= 6.2)
+    assert std[after] > 5 * std[before]  # covariance re-opened at the grasp
+    assert abs(m_est[before] - 19.568) / 19.568 < 0.05  # learnt the robot alone first
+    assert abs(m_est[-1] - 31.368) / 31.368 < 0.03  # then the robot with its payload
