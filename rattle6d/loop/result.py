@@ -108,6 +108,7 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
     nees = est_nees(outcome)
     return {
         "scenario": scenario.name,
+        "scenario_file": str(Path(scenario.source).resolve()) if scenario.source else None,
         "seed": seed,
         "status": outcome.status,
         "reached_goal": outcome.status == "reached",

@@ -203,8 +203,9 @@ def view_command(args: argparse.Namespace) -> int:
                             "'rattle6d run'")
     scenario_path = args.scenario
     if scenario_path is None:
-        name = json.loads(summary_path.read_text())["scenario"] if summary_path.is_file() else ""
-        scenario_path = Path("scenarios") / f"{name}.toml"
+        summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
+        scenario_path = summary.get("scenario_file") or Path("scenarios") / (
+            f"{summary.get('scenario', '')}.toml")
     scenario = load_scenario(scenario_path)
     server = serve_replay(args.run_dir, scenario, load_robot(scenario.robot))
     print("Ctrl-C to stop")

@@ -48,7 +48,7 @@ def test_view_serves_the_replay_and_prints_the_url(tmp_path, monkeypatch, capsys
         server.close()
 
     monkeypatch.setattr(rattle6d.viz, "serve_forever", fake_forever)
-    assert main(["view", str(tmp_path / "r"), "--scenario", str(SHORT)]) == 0
+    assert main(["view", str(tmp_path / "r")]) == 0  # scenario file found from the summary
     assert served["url"].startswith("http://127.0.0.1") or "localhost" in served["url"]
     assert served["url"] in capsys.readouterr().out
 
