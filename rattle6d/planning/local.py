@@ -240,6 +240,13 @@ class LocalPlanner:
                 sol = self._solve(data, states, inputs, gamma=0.0, warm=False)
                 if sol["ok"]:
                     states, inputs, warm = sol["states"], sol["inputs"], True
+                    best = self._capped_passes(data, states, inputs,
+                                               cfg.resolved_cold_capped_passes)
+                    if best is not None:
+                        best["iterations"] += sol["iterations"]
+                        plan = self._result(data, best, "solved", None, t0)
+                        self._previous = plan
+                        return plan
         sol = self._solve(data, states, inputs, data["gamma"], warm)
         passes = cfg.reference_passes if self.formulation == "projected" else 1
         for _ in range(passes - 1):
@@ -289,28 +296,45 @@ class LocalPlanner:
         return b_inv[:, None] * vec[:, order] / np.sqrt(mu_r)[None, :], mu_r
 
     def _pack(self, nlp: BuiltNlp, data: dict, states, inputs, proj) -> np.ndarray:
-        model, cfg = self.model, self.config
+        model, cfg, nx = self.model, self.config, self.model.nx
         w0 = np.zeros(nlp.nw)
-        sens, _ = model.rollout_information(states, inputs, data["eta"], cfg.dt_s, cfg.info_steps)
-        s = data["scale"]
-        info = np.zeros((self.neta, self.neta))
-        for k, idx in enumerate(nlp.z_index):
-            w0[idx[: model.nx]] = states[k]
-            if k <= cfg.info_steps and nlp.formulation != "tracking":
-                sk = sens[k]
-                if k > 0:
-                    info += sk.T @ (model.info_weight[:, None] * sk)
-                if self.formulation == "exact":
-                    sk_s = sk * s[None, :]
-                    f_s = s[:, None] * info * s[None, :]
-                    w0[idx[model.nx:]] = np.r_[sk_s.ravel(order="F"), vech_numpy(f_s)]
-                else:
-                    dmat = proj[0]
-                    acc = np.einsum("ij,ik,kj->j", dmat, info, dmat)  # diag(D^T F D)
-                    w0[idx[model.nx:]] = np.r_[(sk @ dmat).ravel(order="F"), acc]
-        for k, idx in enumerate(nlp.u_index):
-            w0[idx] = np.clip(inputs[k], -self.u_max, self.u_max)
+        w0[np.concatenate([idx[:nx] for idx in nlp.z_index])] = np.ravel(states)
+        w0[np.concatenate(nlp.u_index)] = np.ravel(np.clip(inputs, -self.u_max, self.u_max))
+        if nlp.formulation == "tracking":
+            return w0
+        ni = cfg.info_steps
+        sens, _ = model.rollout_information(states, inputs, data["eta"], cfg.dt_s, ni)
+        # accumulated information F_k = sum_{j <= k} S_j^T Sigma^-1 S_j (S_0 = 0)
+        info = np.cumsum(np.einsum("kia,i,kib->kab", sens, model.info_weight, sens), axis=0)
+        if self.formulation == "exact":
+            s = data["scale"]
+            iu = np.triu_indices(self.neta)  # row-major upper triangle = vech order
+            f_s = (s[:, None] * info * s[None, :])[:, iu[0], iu[1]]
+            s_vec = (sens * s[None, None, :]).transpose(0, 2, 1).reshape(ni + 1, -1)
+            rows = np.concatenate([s_vec, f_s], axis=1)
+        else:
+            dmat = proj[0]
+            sd = (sens @ dmat).transpose(0, 2, 1).reshape(ni + 1, -1)  # vec (column-major)
+            acc = np.einsum("ir,kij,jr->kr", dmat, info, dmat)  # diag(D^T F_k D)
+            rows = np.concatenate([sd, acc], axis=1)
+        w0[np.stack([idx[nx:] for idx in nlp.z_index[: ni + 1]])] = rows
         return w0
+
+    def _capped_passes(self, data: dict, states, inputs, passes: int | None) -> dict | None:
+        """Up to ``passes`` capped warm solves in a row (each re-projects); last good one."""
+        best, total = None, 0
+        if not passes or self.config.warm_iteration_cap is None:
+            return None
+        for _ in range(passes):
+            sol = self._solve(data, states, inputs, data["gamma"], warm=True,
+                              nlp=self._capped_nlp())  # fmt: skip
+            total += max(sol["iterations"], 0)
+            if not sol["ok"]:
+                break
+            best, states, inputs = sol, sol["states"], sol["inputs"]
+        if best is not None:
+            best = {**best, "iterations": total}
+        return best
 
     def _capped_nlp(self) -> BuiltNlp:
         """The warm solver capped at ``warm_iteration_cap`` (built on first use)."""

@@ -66,6 +66,13 @@ class LocalPlannerConfig:
             when the inputs' re-simulated trajectory meets every constraint
             (violation <= the planner's feasibility tolerance), else the uncapped
             solve continues from it. ``None``: no cap.
+        cold_capped_passes: Cold starts with the gamma = 0 presolve: instead of one
+            full informative solve, up to this many capped solves in a row (each
+            re-projecting the criterion at the previous one, each kept only when
+            feasible as above; the last feasible one is the plan). ``None``: 7 on the
+            projected form (6-DOF measured: cold 1.06 -> 0.69 s, tr(W CRLB) ratio to
+            gamma = 0 0.063 -> 0.070), off on the exact one (3-DOF loses
+            information); ``0``: one full solve.
         cold_start_gamma_zero: Cold start: solve with gamma = 0 first (tracking-only
             NLP) and start the informative solve from it (the information term is
             non-convex). ``None``: on for the projected form (6-DOF cold 3.2 -> 1.1 s),
@@ -107,7 +114,8 @@ class LocalPlannerConfig:
     bound_push: float = 1e-2
     warm_mu_init: float = 1e-3
     warm_bound_push: float = 1e-4
-    warm_iteration_cap: int | None = 6
+    warm_iteration_cap: int | None = 4
+    cold_capped_passes: int | None = None
     cold_start_gamma_zero: bool | None = None
     expand: bool = True
 
@@ -124,6 +132,8 @@ class LocalPlannerConfig:
         cap = self.warm_iteration_cap
         if cap is not None and not 1 <= cap <= self.max_iter:
             raise PlanningError(f"warm_iteration_cap must be in 1..{self.max_iter}; got {cap}")
+        if self.cold_capped_passes is not None and self.cold_capped_passes < 0:
+            raise PlanningError(f"cold_capped_passes must be >= 0; got {self.cold_capped_passes}")
         if self.formulation not in ("exact", "projected", "auto"):
             raise PlanningError(
                 f"formulation {self.formulation!r}; allowed: exact, projected, auto"
@@ -168,6 +178,13 @@ class LocalPlannerConfig:
         if self.cold_start_gamma_zero is not None:
             return bool(self.cold_start_gamma_zero)
         return self.resolved_formulation == "projected"
+
+    @property
+    def resolved_cold_capped_passes(self) -> int:
+        """Capped informative passes after the cold presolve (0: one full solve)."""
+        if self.cold_capped_passes is not None:
+            return int(self.cold_capped_passes)
+        return 7 if self.resolved_formulation == "projected" else 0
 
     def force_bounds(self) -> np.ndarray:
         """Per-axis force bound as a vector of the mode's size (2 or 3)."""
