@@ -172,6 +172,25 @@ def test_warm_start_receding_horizon(granite_planner, granite_prior):
     check_feasible(granite_planner, second, states_pin, WAYPOINT)
 
 
+def test_capped_warm_replan_is_feasible_and_informative(granite_planner, granite_coords,
+                                                       granite_prior):
+    """RTI-like warm replans (iteration cap): feasible on Pinocchio, still informative."""
+    eta, prior, w = granite_prior
+    cap = granite_planner.config.warm_iteration_cap
+    first = granite_planner.plan(START, WAYPOINT, eta, prior, 1000.0, weights=w,
+                                 warm_start=False)
+    assert first.success
+    x_now = first.states[3]
+    second = granite_planner.plan(x_now, WAYPOINT, eta, prior, 1000.0, weights=w)
+    assert second.success and second.status == "solved", second.message
+    assert second.iterations <= cap + 1, second.message
+    states_pin = simulate_pinocchio("granite", GRANITE_BODY, x_now, second.inputs, second.dt_s)
+    check_feasible(granite_planner, second, states_pin, WAYPOINT)
+    tracking = granite_planner.plan(x_now, WAYPOINT, eta, prior, 0.0, weights=w,
+                                    warm_start=False)
+    assert second.criterion < 0.8 * tracking.criterion, (second.criterion, tracking.criterion)
+
+
 def test_nan_parameter_returns_fallback(granite_coords, granite_prior):
     eta, prior, w = granite_prior
     cfg = LocalPlannerConfig(mode="granite", measurement_std=TWIST_STD, horizon_steps=20)

@@ -13,7 +13,9 @@ def test_defaults_follow_the_paper():
 
 
 @pytest.mark.parametrize("field, value", [("solver", "snopt"), ("criterion", "T"),
-                                          ("info_horizon_steps", 41), ("formulation", "x")])
+                                          ("info_horizon_steps", 41), ("formulation", "x"),
+                                          ("warm_iteration_cap", 0),
+                                          ("cold_capped_passes", -1)])
 def test_bad_settings_raise(field, value):
     with pytest.raises(PlanningError):
         LocalPlannerConfig(**{field: value})
