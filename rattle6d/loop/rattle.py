@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rattle6d.control.rti import RtiController
+from rattle6d.control.settings import nmpc_settings_from_scenario
 from rattle6d.dynamics import FreeFlyerDynamics
 from rattle6d.dynamics.state import rotation_world_body, velocity_world
 from rattle6d.estimation.adapters import ekf_settings_from_scenario, prior_from_scenario
@@ -27,6 +29,7 @@ from rattle6d.estimation.ekf import Estimate, ParameterEkf
 from rattle6d.loop.bridge import start_state
 from rattle6d.loop.local_step import LocalStep
 from rattle6d.loop.reference import tracking_reference
+from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF
 from rattle6d.model.robot import load_robot
 from rattle6d.planning.global_planner import build_global_planner
 from rattle6d.scenario import Scenario
@@ -97,8 +100,6 @@ class LoopOutcome:
 
 
 def _named_index(mode: str, names: tuple[str, ...]) -> list[int]:
-    from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF
-
     full = NAMES_3DOF if mode == "granite" else NAMES_6DOF
     return [full.index(n) for n in names]
 
@@ -137,8 +138,8 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
     dynamics = FreeFlyerDynamics(mode, "named")
     gplanner = build_global_planner(scenario, robot.collision_parts, mass_kg=prior.mass_kg)
     dim = gplanner.dim
-    gplan = gplanner.solve(x0[:dim] if mode == "iss" else x0[:2], velocity_world(mode, x0),
-                           scenario.goal, seed=seed + scenario.planner.seed)
+    gplan = gplanner.solve(x0[:dim], velocity_world(mode, x0), scenario.goal,
+                           seed=seed + scenario.planner.seed)
     counters = LoopCounters()
     trace = LoopTrace()
     if not gplan.solved:
@@ -147,9 +148,6 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
     trace.global_plans.append(_positions3(gplan.waypoints[:, :dim], dim))
     local = LocalStep(scenario, dynamics, robot, nominal=nominal, global_planner=gplanner,
                       ekf=ekf)
-    from rattle6d.control.rti import RtiController
-    from rattle6d.control.settings import nmpc_settings_from_scenario
-
     controller = RtiController(dynamics, nmpc_settings_from_scenario(scenario.controller,
                                                                        scenario.limits))
     ctrl_dt = 1.0 / scenario.controller.rate_hz
