@@ -9,11 +9,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
 from rattle6d.exceptions import Rattle6dError
+from rattle6d.loop.run_cli import add_run_parsers
+from rattle6d.planning.plan_cli import add_plan_parser
 
 
 def _model_command(args: argparse.Namespace) -> int:
@@ -62,21 +64,6 @@ def _add_model_parser(sub) -> None:
     p.set_defaults(func=_model_command)
 
 
-def _optional_parsers() -> list[Callable]:
-    """Subcommands of layers that may be absent in a partial checkout."""
-    adders = []
-    for module, name in (
-        ("rattle6d.planning.plan_cli", "add_plan_parser"),
-        ("rattle6d.loop.run_cli", "add_run_parsers"),
-    ):
-        try:
-            mod = __import__(module, fromlist=[name])
-        except ImportError:
-            continue
-        adders.append(getattr(mod, name))
-    return adders
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``rattle6d`` command."""
     parser = argparse.ArgumentParser(
@@ -84,9 +71,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="RATTLE information-aware motion planning for Astrobee (ISS and granite).",
     )
     sub = parser.add_subparsers(dest="command", required=True)
+    add_run_parsers(sub)
+    add_plan_parser(sub)
     _add_model_parser(sub)
-    for add in _optional_parsers():
-        add(sub)
     return parser
 
 
