@@ -16,6 +16,11 @@ start, waypoint, parameters, prior information, weights and gamma are runtime
 inputs. ``plan`` never raises: a failure returns a :class:`LocalPlan` with its
 status and the best fallback (a gamma = 0 solve, the shifted previous plan, or
 a braking plan).
+
+Informative solves start RTI-like where measured worthwhile: warm starts run up
+to ``WARM_CAPPED_ATTEMPTS`` capped solves, cold starts of the exact form one
+solve capped at ``cold_iteration_cap``; a capped iterate is kept only when its
+inputs, re-simulated, meet every constraint, else the full solve continues.
 """
 
 from __future__ import annotations
@@ -35,6 +40,9 @@ from rattle6d.planning.local_settings import LocalPlannerConfig
 
 #: Largest constraint violation accepted in a returned solution (scaled units).
 FEASIBILITY_TOL = 1e-4
+#: Capped warm solves tried in a row before the uncapped one (measured on 3-DOF: a
+#: second one rescues the odd replan after a capped cold start, 68 -> ~35 ms).
+WARM_CAPPED_ATTEMPTS = 2
 
 
 @dataclass(frozen=True)
@@ -123,6 +131,7 @@ class LocalPlanner:
         self.u_max = np.r_[config.force_bounds(), config.torque_bounds()]
         self._previous: LocalPlan | None = None
         self._nlp_capped: BuiltNlp | None = None
+        self._nlp_cold_capped: BuiltNlp | None = None
         x_sym, u_sym = ca.MX.sym("x", self.model.nx), ca.MX.sym("u", self.model.nu)
         e_sym = ca.MX.sym("eta", self.neta)
         step = ca.Function("step_dt", [x_sym, u_sym, e_sym],
@@ -130,6 +139,8 @@ class LocalPlanner:
         self._rollout_fn = step.mapaccum("rollout", config.horizon_steps, [0], [0])
         if config.warm_iteration_cap is not None:  # built now: no first-replan hiccup
             self._capped_nlp()
+        if config.resolved_cold_iteration_cap is not None and not config.presolve_gamma_zero:
+            self._cold_capped_nlp()
         self._last_eta: np.ndarray | None = None
 
     # ---- public -----------------------------------------------------------------------
@@ -221,15 +232,20 @@ class LocalPlanner:
             prev = self._previous
             states, inputs, _ = shifted(prev.states, prev.inputs, data["x_start"], self.model)
             warm = True
-            if cfg.warm_iteration_cap is not None and data["gamma"] > 0:
+            # up to WARM_CAPPED_ATTEMPTS capped solves, each from the last iterate
+            attempts = WARM_CAPPED_ATTEMPTS if cfg.warm_iteration_cap is not None else 0
+            spent = 0
+            for _ in range(attempts if data["gamma"] > 0 else 0):
                 sol = self._solve(data, states, inputs, data["gamma"], warm=True,
                                   nlp=self._capped_nlp())  # fmt: skip
+                spent += max(sol["iterations"], 0)
                 if sol["ok"]:
-                    plan = self._result(data, sol, "solved", None, t0)
+                    plan = self._result(data, {**sol, "iterations": spent}, "solved", None, t0)
                     self._previous = plan
                     return plan
-                if np.all(np.isfinite(sol["inputs"])) and np.all(np.isfinite(sol["states"])):
-                    states, inputs = sol["states"], sol["inputs"]  # continue from it
+                if not (np.all(np.isfinite(sol["inputs"])) and np.all(np.isfinite(sol["states"]))):
+                    break
+                states, inputs = sol["states"], sol["inputs"]  # continue from it
         else:
             warm = False
             states, inputs = pd_rollout(
@@ -247,6 +263,16 @@ class LocalPlanner:
                         plan = self._result(data, best, "solved", None, t0)
                         self._previous = plan
                         return plan
+            elif data["gamma"] > 0 and cfg.resolved_cold_iteration_cap is not None:
+                # RTI-like cold start: the capped iterate, re-simulated, when feasible
+                sol = self._solve(data, states, inputs, data["gamma"], warm=False,
+                                  nlp=self._cold_capped_nlp())  # fmt: skip
+                if sol["ok"]:
+                    plan = self._result(data, sol, "solved", None, t0)
+                    self._previous = plan
+                    return plan
+                if np.all(np.isfinite(sol["inputs"])) and np.all(np.isfinite(sol["states"])):
+                    states, inputs, warm = sol["states"], sol["inputs"], True
         sol = self._solve(data, states, inputs, data["gamma"], warm)
         passes = cfg.reference_passes if self.formulation == "projected" else 1
         for _ in range(passes - 1):
@@ -343,6 +369,16 @@ class LocalPlanner:
                                          self.constraints, warm=True,
                                          max_iter=self.config.warm_iteration_cap)  # fmt: skip
         return self._nlp_capped
+
+    def _cold_capped_nlp(self) -> BuiltNlp:
+        """The cold solver capped at ``resolved_cold_iteration_cap`` (built on first use)."""
+        if self._nlp_cold_capped is None:
+            cfg = self.config
+            self._nlp_cold_capped = build_nlp(self.model, cfg, self.formulation,
+                                              self.constraints, warm=False,
+                                              max_iter=cfg.resolved_cold_iteration_cap,
+                                              mu_init=cfg.cold_capped_mu_init)  # fmt: skip
+        return self._nlp_cold_capped
 
     def _rollout(self, x_start: np.ndarray, inputs: np.ndarray, eta: np.ndarray) -> np.ndarray:
         x = np.asarray(self._rollout_fn(x_start, inputs.T, eta)).T

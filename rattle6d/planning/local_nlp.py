@@ -115,7 +115,8 @@ def _information_cost(model, cfg, formulation, z, f_prior_v, weights, floor, mu)
 
 def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str,
               constraints=(), warm: bool = False,
-              max_iter: int | None = None) -> BuiltNlp:  # fmt: skip
+              max_iter: int | None = None,
+              mu_init: float | None = None) -> BuiltNlp:  # fmt: skip
     """Build the stage-structured NLP and its solver (once).
 
     Args:
@@ -128,6 +129,7 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
             ``cfg.warm_bound_push``) instead of the cold one (``cfg.mu_init``, ...).
         max_iter: Iteration cap (default ``cfg.max_iter``); a capped solver is
             built for the RTI-like receding-horizon warm starts.
+        mu_init: Initial barrier overriding the warm / cold one (capped cold solver).
     """
     import time
 
@@ -139,8 +141,9 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
     else:
         nz = model.nz_exact if formulation == "exact" else model.nz_projected
     solver_name = cfg.solver
-    mu_init, push = (cfg.warm_mu_init, cfg.warm_bound_push) if warm else (cfg.mu_init,
+    mu_init_default, push = (cfg.warm_mu_init, cfg.warm_bound_push) if warm else (cfg.mu_init,
                                                                           cfg.bound_push)
+    mu_init = mu_init if mu_init is not None else mu_init_default
 
     x_start, x_goal = ca.MX.sym("x_start", nx), ca.MX.sym("x_goal", nx)
     eta = ca.MX.sym("eta", ne)

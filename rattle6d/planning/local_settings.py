@@ -77,6 +77,16 @@ class LocalPlannerConfig:
             NLP) and start the informative solve from it (the information term is
             non-convex). ``None``: on for the projected form (6-DOF cold 3.2 -> 1.1 s),
             off for the exact one (3-DOF: no gain).
+        cold_iteration_cap: Cold starts with gamma > 0 and no gamma = 0 presolve:
+            iteration cap of a first, capped informative solve (own solver, started
+            with ``cold_capped_mu_init``). Its plan is kept when the inputs'
+            re-simulated trajectory meets every constraint, as for
+            ``warm_iteration_cap``; else the full solve continues from it. ``None``:
+            20 on the exact form (3-DOF measured: cold 110 -> ~55 ms, tr(W CRLB) ratio
+            to gamma = 0 0.525 -> ~0.6; the last iterations of the full solve only
+            polish the optimum), off on the projected one; ``0``: off.
+        cold_capped_mu_init: Initial barrier of that capped cold solve (measured on
+            3-DOF: 0.01 gains more information in 20 iterations than 0.1).
         expand: Expand the NLP to SX before solving (faster evaluations).
     """
 
@@ -117,6 +127,8 @@ class LocalPlannerConfig:
     warm_iteration_cap: int | None = 4
     cold_capped_passes: int | None = None
     cold_start_gamma_zero: bool | None = None
+    cold_iteration_cap: int | None = None
+    cold_capped_mu_init: float = 0.01
     expand: bool = True
 
     def __post_init__(self) -> None:
@@ -134,6 +146,13 @@ class LocalPlannerConfig:
             raise PlanningError(f"warm_iteration_cap must be in 1..{self.max_iter}; got {cap}")
         if self.cold_capped_passes is not None and self.cold_capped_passes < 0:
             raise PlanningError(f"cold_capped_passes must be >= 0; got {self.cold_capped_passes}")
+        ccap = self.cold_iteration_cap
+        if ccap is not None and not 0 <= ccap <= self.max_iter:
+            raise PlanningError(f"cold_iteration_cap must be in 0..{self.max_iter}; got {ccap}")
+        if not self.cold_capped_mu_init > 0:
+            raise PlanningError(
+                f"cold_capped_mu_init must be > 0; got {self.cold_capped_mu_init}"
+            )
         if self.formulation not in ("exact", "projected", "auto"):
             raise PlanningError(
                 f"formulation {self.formulation!r}; allowed: exact, projected, auto"
@@ -185,6 +204,13 @@ class LocalPlannerConfig:
         if self.cold_capped_passes is not None:
             return int(self.cold_capped_passes)
         return 7 if self.resolved_formulation == "projected" else 0
+
+    @property
+    def resolved_cold_iteration_cap(self) -> int | None:
+        """Iteration cap of the first cold informative solve (``None``: no capped solve)."""
+        if self.cold_iteration_cap is not None:
+            return int(self.cold_iteration_cap) or None
+        return 20 if self.resolved_formulation == "exact" else None
 
     def force_bounds(self) -> np.ndarray:
         """Per-axis force bound as a vector of the mode's size (2 or 3)."""

@@ -10,7 +10,7 @@ from rattle6d.estimation.fisher import FisherModel, fisher_information
 from rattle6d.model.parameters import InertialParameters
 from rattle6d.model.robot import rigid_body_model
 from rattle6d.planning.information import criterion_value
-from rattle6d.planning.local import LocalPlanner
+from rattle6d.planning.local import WARM_CAPPED_ATTEMPTS, LocalPlanner
 from rattle6d.planning.local_constraints import BoxKeepIn, sphere_keep_out
 from rattle6d.planning.local_settings import LocalPlannerConfig
 
@@ -183,12 +183,28 @@ def test_capped_warm_replan_is_feasible_and_informative(granite_planner, granite
     x_now = first.states[3]
     second = granite_planner.plan(x_now, WAYPOINT, eta, prior, 1000.0, weights=w)
     assert second.success and second.status == "solved", second.message
-    assert second.iterations <= cap + 1, second.message
+    assert second.iterations <= WARM_CAPPED_ATTEMPTS * (cap + 1), second.message
     states_pin = simulate_pinocchio("granite", GRANITE_BODY, x_now, second.inputs, second.dt_s)
     check_feasible(granite_planner, second, states_pin, WAYPOINT)
     tracking = granite_planner.plan(x_now, WAYPOINT, eta, prior, 0.0, weights=w,
                                     warm_start=False)
     assert second.criterion < 0.8 * tracking.criterion, (second.criterion, tracking.criterion)
+
+
+def test_capped_cold_plan_is_feasible_and_informative(granite_planner, granite_prior):
+    """Cold gamma > 0 solve stopped at the cold cap: feasible on Pinocchio, informative."""
+    eta, prior, w = granite_prior
+    cap = granite_planner.config.resolved_cold_iteration_cap
+    assert cap is not None
+    plan = granite_planner.plan(START, WAYPOINT, eta, prior, 1000.0, weights=w,
+                                warm_start=False)
+    assert plan.success and plan.status == "solved", plan.message
+    assert plan.iterations <= cap + 1, plan.message
+    states_pin = simulate_pinocchio("granite", GRANITE_BODY, START, plan.inputs, plan.dt_s)
+    check_feasible(granite_planner, plan, states_pin, WAYPOINT)
+    tracking = granite_planner.plan(START, WAYPOINT, eta, prior, 0.0, weights=w,
+                                    warm_start=False)
+    assert plan.criterion < 0.8 * tracking.criterion, (plan.criterion, tracking.criterion)
 
 
 def test_nan_parameter_returns_fallback(granite_coords, granite_prior):

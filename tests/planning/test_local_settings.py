@@ -10,12 +10,17 @@ def test_defaults_follow_the_paper():
     assert (cfg.dt_s, cfg.horizon_steps) == (0.3, 40)
     assert cfg.resolved_formulation == "exact"
     assert LocalPlannerConfig(mode="iss").resolved_formulation == "projected"
+    assert cfg.resolved_cold_iteration_cap == 20
+    assert LocalPlannerConfig(mode="iss").resolved_cold_iteration_cap is None
+    assert LocalPlannerConfig(cold_iteration_cap=0).resolved_cold_iteration_cap is None
 
 
 @pytest.mark.parametrize("field, value", [("solver", "snopt"), ("criterion", "T"),
                                           ("info_horizon_steps", 41), ("formulation", "x"),
                                           ("warm_iteration_cap", 0),
-                                          ("cold_capped_passes", -1)])
+                                          ("cold_capped_passes", -1),
+                                          ("cold_iteration_cap", -1),
+                                          ("cold_capped_mu_init", 0.0)])
 def test_bad_settings_raise(field, value):
     with pytest.raises(PlanningError):
         LocalPlannerConfig(**{field: value})
