@@ -33,7 +33,7 @@ import numpy as np
 
 from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
 from rattle6d.planning.information import build_criterion_function, criterion_value
-from rattle6d.planning.local_guess import pd_rollout, shifted
+from rattle6d.planning.local_guess import pd_rollout, pd_rollout_function, shifted
 from rattle6d.planning.local_model import InformationModel, vech_numpy
 from rattle6d.planning.local_nlp import BuiltNlp, build_nlp
 from rattle6d.planning.local_settings import LocalPlannerConfig
@@ -137,6 +137,8 @@ class LocalPlanner:
         step = ca.Function("step_dt", [x_sym, u_sym, e_sym],
                            [self.model.step(x_sym, u_sym, e_sym, config.dt_s)])  # fmt: skip
         self._rollout_fn = step.mapaccum("rollout", config.horizon_steps, [0], [0])
+        n, dt = config.horizon_steps, config.dt_s
+        self._pd_cold_fn = pd_rollout_function(self.model, self.u_max, dt, n, 0.8 * n * dt)
         if config.warm_iteration_cap is not None:  # built now: no first-replan hiccup
             self._capped_nlp()
         if config.resolved_cold_iteration_cap is not None and not config.presolve_gamma_zero:
@@ -248,10 +250,10 @@ class LocalPlanner:
                 states, inputs = sol["states"], sol["inputs"]  # continue from it
         else:
             warm = False
-            states, inputs = pd_rollout(
-                self.model, data["x_start"], data["waypoint"], data["named"], data["eta"],
-                self.u_max, cfg.dt_s, cfg.horizon_steps, 0.8 * cfg.horizon_steps * cfg.dt_s,
-            )  # fmt: skip
+            x_pd, u_pd = self._pd_cold_fn(data["x_start"], data["waypoint"], data["named"],
+                                          data["eta"])  # fmt: skip
+            states = np.vstack([data["x_start"][None, :], np.asarray(x_pd).T])
+            inputs = np.asarray(u_pd).T
             if cfg.presolve_gamma_zero and data["gamma"] > 0:
                 sol = self._solve(data, states, inputs, gamma=0.0, warm=False)
                 if sol["ok"]:

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
+from rattle6d.dynamics import rigid_body as rb
 from rattle6d.planning.local_model import InformationModel
 
 
@@ -92,3 +94,38 @@ def shifted(states: np.ndarray, inputs: np.ndarray, x_start: np.ndarray,
     new_states = new_states[: n + 1].copy()
     new_states[0] = x_start
     return new_states, new_inputs, shift
+
+
+def pd_rollout_function(model: InformationModel, u_max: np.ndarray, dt_s: float, steps: int,
+                        period_s: float) -> ca.Function:
+    """:func:`pd_rollout` toward a target as one CasADi Function (built once, ~10x faster).
+
+    Returns:
+        ``(x_start, target, named, eta) -> (states (nx, steps), inputs (nu, steps))``,
+        the states after each step (``x_start`` excluded).
+    """  # fmt: skip
+    dyn, mode = model.dynamics, model.mode
+    nx = model.nx
+    x, target = ca.MX.sym("x", nx), ca.MX.sym("target", nx)
+    named, eta = ca.MX.sym("named", dyn.ntheta), ca.MX.sym("eta", model.neta)
+    omega = 2 * np.pi / period_s
+    lay = dyn.layout
+    npos = 2 if mode == "granite" else 3
+    if mode == "granite":
+        inertia = named[3]
+        c, s = ca.cos(x[2]), ca.sin(x[2])
+        rot = ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
+    else:
+        inertia = named[4:7]
+        rot = rb.quaternion_to_rotation(x[3:7] / ca.norm_2(x[3:7]))
+    d = dyn.difference_fn(x, target)
+    e_pos, e_att = rot.T @ d[:npos], d[npos:npos + (1 if mode == "granite" else 3)]
+    v, w = x[lay.velocity], x[lay.angular_velocity]
+    v_ref, w_ref = target[lay.velocity], target[lay.angular_velocity]
+    force = named[0] * (omega**2 * e_pos - 2 * omega * (v - v_ref))
+    torque = inertia * (omega**2 * e_att - 2 * omega * (w - w_ref))
+    lim = ca.DM(u_max)
+    u = ca.fmin(ca.fmax(ca.vertcat(force, torque), -lim), lim)
+    x_next = model.step(x, u, eta, dt_s)
+    one = ca.Function("pd_step", [x, target, named, eta], [x_next, u])
+    return one.mapaccum("pd_rollout", steps, [0], [0])
