@@ -84,7 +84,10 @@ class LocalPlannerConfig:
             ``warm_iteration_cap``; else the full solve continues from it. ``None``:
             20 on the exact form (3-DOF measured: cold 110 -> ~55 ms, tr(W CRLB) ratio
             to gamma = 0 0.525 -> ~0.6; the last iterations of the full solve only
-            polish the optimum), off on the projected one; ``0``: off.
+            polish the optimum), off on the projected one; ``0``: off. The
+            information of the capped iterate is not monotone in the cap (3-DOF
+            ratio: cap 14 -> 1.39, 18 -> 0.67, 20 -> 0.60, 22 -> 0.55, full 0.525):
+            re-measure with ``tools/bench_local.py`` before changing it.
         cold_capped_mu_init: Initial barrier of that capped cold solve (measured on
             3-DOF: 0.01 gains more information in 20 iterations than 0.1).
         expand: Expand the NLP to SX before solving (faster evaluations).
