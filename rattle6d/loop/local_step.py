@@ -91,9 +91,11 @@ class LocalStep:
         config = config_from_scenario(
             self.scenario,
             measurement_std=(sim.velocity_noise_std_mps, sim.angular_rate_noise_std_radps),
-            # one plan per replan period (12 s) leaves time for converged warm solves;
-            # the iteration-capped (RTI-like) warm solve gave ~15 % less information
+            # one plan per replan period (12 s) leaves time for converged solves; the
+            # iteration-capped (RTI-like) ones gave ~15 % less information, and a capped
+            # cold iterate is not guaranteed to beat gamma = 0 (LocalPlannerConfig)
             warm_iteration_cap=None,
+            cold_iteration_cap=0,
         )
         gp = self._gplanner
         cons = local_constraints(self.scenario.world, gp.region, self.dim,
