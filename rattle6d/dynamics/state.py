@@ -24,14 +24,19 @@ def state_from_pin(mode: Mode, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.array([q[0], q[1], np.arctan2(q[3], q[2]), v[0], v[1], v[2]])
 
 
+def rotation_from_quat_xyzw(q) -> np.ndarray:
+    """Rotation matrix of a quaternion in Pinocchio's ``(x, y, z, w)`` order (normalised)."""
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q)
+    return pin.Quaternion(q[3], q[0], q[1], q[2]).toRotationMatrix()
+
+
 def rotation_world_body(mode: Mode, x: np.ndarray) -> np.ndarray:
     """Attitude of the body frame as a 3x3 rotation (yaw about z in 3-DOF)."""
     if mode == "granite":
         c, s = np.cos(x[2]), np.sin(x[2])
         return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    q = np.asarray(x[3:7], dtype=float)
-    q = q / np.linalg.norm(q)
-    return pin.Quaternion(q[3], q[0], q[1], q[2]).toRotationMatrix()
+    return rotation_from_quat_xyzw(x[3:7])
 
 
 def velocity_world(mode: Mode, x: np.ndarray) -> np.ndarray:

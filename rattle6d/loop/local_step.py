@@ -9,9 +9,9 @@ import numpy as np
 import pinocchio as pin
 
 from rattle6d.dynamics import FreeFlyerDynamics
-from rattle6d.dynamics.state import rotation_world_body
+from rattle6d.dynamics.state import rotation_from_quat_xyzw
 from rattle6d.estimation.ekf import Estimate
-from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF
+from rattle6d.model.parameters import named_indices
 from rattle6d.model.robot import Robot
 from rattle6d.planning.gamma import schedule_from_scenario
 from rattle6d.scenario import Scenario
@@ -66,8 +66,8 @@ class LocalStep:
         self._gplanner = global_planner
         self._ekf = ekf
         self._planner = self._build_planner() if global_planner is not None else None
-        full = NAMES_3DOF if self.mode == "granite" else NAMES_6DOF
-        self._est_index = [full.index(n) for n in ekf.names] if ekf is not None else []
+        self._est_index = (named_indices(self.mode == "granite", ekf.names)
+                           if ekf is not None else [])
         self.rejected_unsafe = 0
 
     def replace_global_planner(self, global_planner) -> None:
@@ -221,8 +221,7 @@ class LocalStep:
 
 
 def _start_attitude(scenario: Scenario) -> np.ndarray:
-    q = np.asarray(scenario.start.attitude_quat_xyzw, dtype=float)
-    return rotation_world_body("iss", np.r_[0.0, 0.0, 0.0, q])
+    return rotation_from_quat_xyzw(scenario.start.attitude_quat_xyzw)
 
 
 def _quat_from_rotation(rot: np.ndarray) -> np.ndarray:

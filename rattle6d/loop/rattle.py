@@ -29,7 +29,7 @@ from rattle6d.estimation.ekf import Estimate, ParameterEkf
 from rattle6d.loop.bridge import start_state
 from rattle6d.loop.local_step import LocalStep
 from rattle6d.loop.reference import tracking_reference
-from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF
+from rattle6d.model.parameters import named_indices
 from rattle6d.model.robot import load_robot
 from rattle6d.planning.global_planner import build_global_planner
 from rattle6d.scenario import Scenario
@@ -99,11 +99,6 @@ class LoopOutcome:
     loop_s: float = 0.0
 
 
-def _named_index(mode: str, names: tuple[str, ...]) -> list[int]:
-    full = NAMES_3DOF if mode == "granite" else NAMES_6DOF
-    return [full.index(n) for n in names]
-
-
 def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
              progress: Progress | None = None,
              inject: Callable[[str, float], bool] | None = None) -> LoopOutcome:
@@ -133,7 +128,7 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
     ekf = ParameterEkf(mode, prior, ekf_settings_from_scenario(scenario.estimator, sim_settings,
                                                                mode))
     names = tuple(ekf.names)
-    est_index = _named_index(mode, names)
+    est_index = named_indices(mode == "granite", names)
 
     dynamics = FreeFlyerDynamics(mode, "named")
     gplanner = build_global_planner(scenario, robot.collision_parts, mass_kg=prior.mass_kg)
@@ -240,7 +235,8 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
         u_prev = u
         k += 1
         est = ekf.estimate()
-        _record(trace, truth, x_meas, u, est, est_index, local.gamma_at(t, est))
+        gamma = local.gamma_at(t, est)
+        _record(trace, truth, x_meas, u, est, est_index, gamma)
         if k % max(1, round(0.5 / ctrl_dt)) == 0 or k == 1:
             clearance = gplanner.bare.clearance(_position3(truth.state, mode, gplanner.z_plane_m),
                                                 rotation_world_body(mode, truth.state)).distance_m
@@ -254,7 +250,7 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
             status, t_goal = "reached", truth.time_s
             break
         if progress is not None:
-            progress(truth.time_s, "info" if local.gamma_at(t, est) > 0 else "track", est)
+            progress(truth.time_s, "info" if gamma > 0 else "track", est)
     loop_s = time.perf_counter() - wall0 - setup_s
     est = ekf.estimate()
     eff = _crlb_efficiency(ekf, prior, truth, trace)

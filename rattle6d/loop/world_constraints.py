@@ -68,14 +68,8 @@ def inflation_radius_m(robot, dim: int) -> float:
     exact global planner found stay open; the exact Coal re-check of every plan
     (:func:`plan_is_free`) keeps it safe.
     """
-    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-    for part in robot.collision_parts:
-        part.geometry.computeLocalAABB()
-        a, b = np.asarray(part.geometry.aabb_local.min_), np.asarray(part.geometry.aabb_local.max_)
-        corners = np.array([[x, y, z] for x in (a[0], b[0]) for y in (a[1], b[1])
-                            for z in (a[2], b[2])])  # fmt: skip
-        world = corners @ part.placement_in_body[:3, :3].T + part.placement_in_body[:3, 3]
-        lo, hi = np.minimum(lo, world.min(axis=0)), np.maximum(hi, world.max(axis=0))
+    corners = robot.collision_corners_in_body
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
     return float(np.min(np.minimum(-lo[:dim], hi[:dim])))
 
 

@@ -261,6 +261,12 @@ class InertialParameters:
         return "InertialParameters(" + ", ".join(f"{k}={v:.6g}" for k, v in d.items()) + ")"
 
 
+def named_indices(planar: bool, names) -> list[int]:
+    """Positions of ``names`` in the mode's full named vector (NAMES_3DOF or NAMES_6DOF)."""
+    full = NAMES_3DOF if planar else NAMES_6DOF
+    return [full.index(n) for n in names]
+
+
 def planar_to_named(theta_planar: np.ndarray, out_of_plane: InertialParameters) -> np.ndarray:
     """Fill a 3-DOF estimate ``[m, cx, cy, Izz]`` into a 10-vector, rest from a reference."""
     named = out_of_plane.named().copy()

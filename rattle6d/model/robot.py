@@ -146,14 +146,18 @@ class Robot:
         return InertialParameters.from_pin_inertia(delta)
 
     @cached_property
+    def collision_corners_in_body(self) -> np.ndarray:
+        """Corners of every collision part's local bounding box in the body frame, (8 P, 3)."""
+        return np.vstack([
+            _local_aabb_corners(part.geometry) @ part.placement_in_body[:3, :3].T
+            + part.placement_in_body[:3, 3]
+            for part in self.collision_parts
+        ])  # fmt: skip
+
+    @cached_property
     def bounding_radius_m(self) -> float:
         """Radius of the smallest CM0-centred sphere holding every collision part."""
-        radius = 0.0
-        for part in self.collision_parts:
-            aabb_local = _local_aabb_corners(part.geometry)
-            corners = part.placement_in_body[:3, :3] @ aabb_local.T + part.placement_in_body[:3, 3:]
-            radius = max(radius, float(np.linalg.norm(corners, axis=0).max()))
-        return radius
+        return float(np.linalg.norm(self.collision_corners_in_body, axis=1).max())
 
     def with_payload(self, payload_index: int | None) -> Robot:
         """The same robot with another of its attachments as payload (or none)."""

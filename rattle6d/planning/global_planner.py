@@ -4,25 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import numpy as np
-
 from rattle6d.collision.build import build_collision_world
 from rattle6d.collision.robot_volume import CollisionPartLike
 from rattle6d.collision.world import CollisionWorld
+from rattle6d.dynamics.state import rotation_from_quat_xyzw
 from rattle6d.planning.global_plan import GlobalPlan
 from rattle6d.planning.kinorrt import KinoPlanner
 from rattle6d.scenario.scenario import Goal, Scenario
 from rattle6d.scenario.world import Obstacle
-
-
-def rotation_from_quat_xyzw(q: Sequence[float]) -> np.ndarray:
-    """Rotation matrix of a unit quaternion ``(x, y, z, w)``."""
-    x, y, z, w = (float(v) for v in q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 def scenario_parts(scenario: Scenario) -> tuple[CollisionPartLike, ...]:

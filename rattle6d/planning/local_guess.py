@@ -6,19 +6,8 @@ import casadi as ca
 import numpy as np
 
 from rattle6d.dynamics import rigid_body as rb
+from rattle6d.dynamics.state import rotation_world_body
 from rattle6d.planning.local_model import InformationModel
-
-
-def _rotation_body_to_world(mode: str, x: np.ndarray) -> np.ndarray:
-    if mode == "granite":
-        c, s = np.cos(x[2]), np.sin(x[2])
-        return np.array([[c, -s], [s, c]])
-    qx, qy, qz, qw = x[3:7] / np.linalg.norm(x[3:7])
-    return np.array([
-        [1 - 2 * (qy**2 + qz**2), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
-        [2 * (qx * qy + qz * qw), 1 - 2 * (qx**2 + qz**2), 2 * (qy * qz - qx * qw)],
-        [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx**2 + qy**2)],
-    ])  # fmt: skip
 
 
 def pd_rollout(model: InformationModel, x_start: np.ndarray, target: np.ndarray | None,
@@ -60,7 +49,7 @@ def pd_rollout(model: InformationModel, x_start: np.ndarray, target: np.ndarray 
             kp = 0.0
         else:
             d = dyn.difference(x, target)
-            rot = _rotation_body_to_world(mode, x)
+            rot = rotation_world_body(mode, x)[:npos, :npos]
             e_pos = rot.T @ d[:npos]
             e_att = d[npos:npos + inertia.size]
             v_ref, w_ref = target[lay.velocity], target[lay.angular_velocity]
