@@ -29,11 +29,18 @@ def _model_command(args: argparse.Namespace) -> int:
         print(json.dumps(model_summary(robot)))
         return 0
     np.set_printoptions(precision=6, suppress=True)
-    print(f"scenario        {scenario.name} ({scenario.mode}, "
-          f"{'6-DOF free-flyer' if robot.mode == 'iss' else '3-DOF planar'} root)")
-    print(f"composite body  robot {robot.robot_parameters.mass_kg:.4f} kg"
-          + (f" + payload {robot.payload_parameters.mass_kg:.4f} kg"
-             if robot.payload_parameters is not None else ""))
+    print(
+        f"scenario        {scenario.name} ({scenario.mode.name}, "
+        f"{'3-DOF planar' if robot.mode.planar else '6-DOF free-flyer'} root)"
+    )
+    print(
+        f"composite body  robot {robot.robot_parameters.mass_kg:.4f} kg"
+        + (
+            f" + payload {robot.payload_parameters.mass_kg:.4f} kg"
+            if robot.payload_parameters is not None
+            else ""
+        )
+    )
     print(f"mass            {body.mass_kg:.6f} kg")
     print(f"CoM from CM0    {body.com_body_m} m (body frame)")
     print("inertia at CoM  [kg m^2]")
@@ -48,7 +55,7 @@ def model_summary(robot) -> dict:
     """JSON-ready composite-body parameters of a robot."""
     body = robot.parameters
     return {
-        "mode": robot.mode,
+        "mode": robot.mode.name,
         "mass": body.mass_kg,
         "com": [float(c) for c in body.com_body_m],
         "inertia_com": [[float(v) for v in row] for row in body.inertia_com_kgm2],

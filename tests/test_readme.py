@@ -25,7 +25,10 @@ def test_ci_runs_the_readme_commands_verbatim():
     script = (ROOT / ".ci" / "run").read_text()
     lines = subprocess.run(
         ["bash", "-c", 'source <(grep "^readme_step" .ci/run); readme_step 1; readme_step 2'],
-        cwd=ROOT, capture_output=True, text=True, check=True,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout.splitlines()
     assert lines == quick_start_commands()
     assert 'bash -euo pipefail -c "$step1"' in script

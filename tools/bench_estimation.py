@@ -30,7 +30,7 @@ from rattle6d.estimation.adapters import ekf_settings_from_scenario, prior_from_
 from rattle6d.estimation.crlb import crlb, efficiency, posterior_crlb
 from rattle6d.estimation.ekf import ParameterEkf
 from rattle6d.estimation.fisher import FisherModel, fisher_information
-from rattle6d.model.parameters import NAMES_6DOF
+from rattle6d.model.mode import NAMES_6DOF
 from rattle6d.model.robot import load_robot
 from rattle6d.scenario.loader import load_scenario
 from rattle6d.sim import TruthSimulator
@@ -45,8 +45,12 @@ CONTROL_S = 0.096  # six sensor periods
 
 def stats_us(samples):
     s = np.asarray(samples) * 1e6
-    return {"median_us": float(np.median(s)), "p10_us": float(np.percentile(s, 10)),
-            "p90_us": float(np.percentile(s, 90)), "n": len(s)}
+    return {
+        "median_us": float(np.median(s)),
+        "p10_us": float(np.percentile(s, 10)),
+        "p90_us": float(np.percentile(s, 90)),
+        "n": len(s),
+    }
 
 
 def timing(robot, n=3000):
@@ -65,8 +69,12 @@ def timing(robot, n=3000):
         pred.append(t1 - t0)
         upd.append(t2 - t1)
     both = np.array(pred) + np.array(upd)
-    return {"n_parameters": ekf.np_, "predict": stats_us(pred), "update": stats_us(upd),
-            "predict_plus_update": stats_us(both)}
+    return {
+        "n_parameters": ekf.np_,
+        "predict": stats_us(pred),
+        "update": stats_us(upd),
+        "predict_plus_update": stats_us(both),
+    }
 
 
 def convergence(name, duration_s, seed=0):
@@ -74,8 +82,9 @@ def convergence(name, duration_s, seed=0):
     robot = load_robot(sc.robot)
     sim_settings = simulator_settings_from_scenario(sc.simulator, sc.limits, sc.robot)
     prior = prior_from_scenario(sc.estimator, robot.parameters)
-    ekf = ParameterEkf(robot.mode, prior, ekf_settings_from_scenario(sc.estimator, sim_settings,
-                                                                     robot.mode))
+    ekf = ParameterEkf(
+        robot.mode, prior, ekf_settings_from_scenario(sc.estimator, sim_settings, robot.mode)
+    )
     sim = TruthSimulator(robot, sim_settings, seed=seed)
     sim.reset(sim.state)
     exc = Multisine(AMPLITUDE[robot.mode], seed=seed)
@@ -91,8 +100,11 @@ def convergence(name, duration_s, seed=0):
             ekf.update(m.twist_body if m.valid else None)
             twists.append(sim.state[m.twist_slice])
             commands.append(u)
-            wrenches.append(np.clip(u, -np.array(ekf.settings.wrench_limit),
-                                    np.array(ekf.settings.wrench_limit)))
+            wrenches.append(
+                np.clip(
+                    u, -np.array(ekf.settings.wrench_limit), np.array(ekf.settings.wrench_limit)
+                )
+            )
         est = ekf.estimate()
         curve["t"].append(sim.time_s)
         curve["value"].append([v for v, _ in est.as_dict().values()])
@@ -100,19 +112,33 @@ def convergence(name, duration_s, seed=0):
     truth = robot.parameters
     names = ekf.names
     truth_named = dict(zip(NAMES_6DOF, truth.named(), strict=True))
-    fm = FisherModel(ekf.coordinates, (sim_settings.sensors.velocity_noise_std_mps,
-                                       sim_settings.sensors.angular_rate_noise_std_radps))
-    info = fisher_information(fm, np.array(twists).T, np.array(wrenches).T,
-                              ekf.coordinates.from_parameters(truth), np.array(dts),
-                              prior_information=np.linalg.inv(ekf.prior_covariance),
-                              initial_twist_information=np.linalg.inv(ekf.R))
+    fm = FisherModel(
+        ekf.coordinates,
+        (
+            sim_settings.sensors.velocity_noise_std_mps,
+            sim_settings.sensors.angular_rate_noise_std_radps,
+        ),
+    )
+    info = fisher_information(
+        fm,
+        np.array(twists).T,
+        np.array(wrenches).T,
+        ekf.coordinates.from_parameters(truth),
+        np.array(dts),
+        prior_information=np.linalg.inv(ekf.prior_covariance),
+        initial_twist_information=np.linalg.inv(ekf.R),
+    )
     eff = efficiency(ekf.parameter_covariance, crlb(info), ekf.coordinates.coordinate_names)
-    bound = posterior_crlb(robot.mode, prior, ekf.settings, np.array(twists), np.array(commands),
-                           np.array(dts), truth)
+    bound = posterior_crlb(
+        robot.mode, prior, ekf.settings, np.array(twists), np.array(commands), np.array(dts), truth
+    )
     eff_post = efficiency(ekf.parameter_covariance, bound, ekf.coordinates.coordinate_names)
     final = ekf.estimate().as_dict()
     return {
-        "scenario": name, "mode": robot.mode, "duration_s": duration_s, "seed": seed,
+        "scenario": name,
+        "mode": robot.mode,
+        "duration_s": duration_s,
+        "seed": seed,
         "names": list(names),
         "truth": {n: float(truth_named[n]) for n in names},
         "final": {n: {"value": v, "std": s} for n, (v, s) in final.items()},
@@ -129,16 +155,18 @@ def convergence(name, duration_s, seed=0):
 
 def plot(results, path):
     rows = max(len(r["names"]) for r in results)
-    fig, axes = plt.subplots(rows, len(results), figsize=(5 * len(results), 2.0 * rows),
-                             squeeze=False)
+    fig, axes = plt.subplots(
+        rows, len(results), figsize=(5 * len(results), 2.0 * rows), squeeze=False
+    )
     for j, r in enumerate(results):
         t = np.array(r["curve"]["t"])
         val, std = np.array(r["curve"]["value"]), np.array(r["curve"]["std"])
         for i, n in enumerate(r["names"]):
             ax = axes[i, j]
             ax.plot(t, val[:, i], label="estimate")
-            ax.fill_between(t, val[:, i] - std[:, i], val[:, i] + std[:, i], alpha=0.3,
-                            label="1 sigma")
+            ax.fill_between(
+                t, val[:, i] - std[:, i], val[:, i] + std[:, i], alpha=0.3, label="1 sigma"
+            )
             ax.axhline(r["truth"][n], color="k", ls="--", label="truth")
             ax.set_ylabel(n)
             if i == 0:
@@ -163,18 +191,23 @@ def main():
             out["timing"][mode] = timing(load_robot(sc.robot))
             t = out["timing"][mode]
             both = t["predict_plus_update"]
-            print(f"{mode}: {t['n_parameters']} params  predict {t['predict']['median_us']:.1f} us"
-                  f"  update {t['update']['median_us']:.1f} us  both {both['median_us']:.1f} us"
-                  f" (p10 {both['p10_us']:.1f}, p90 {both['p90_us']:.1f})")
+            print(
+                f"{mode}: {t['n_parameters']} params  predict {t['predict']['median_us']:.1f} us"
+                f"  update {t['update']['median_us']:.1f} us  both {both['median_us']:.1f} us"
+                f" (p10 {both['p10_us']:.1f}, p90 {both['p90_us']:.1f})"
+            )
         for name in SCENARIOS:
             r = convergence(name, args.duration)
             out["convergence"].append(r)
-            errs = ", ".join(f"{n} {r['error'][n]:+.4g} (std {r['final'][n]['std']:.3g})"
-                             for n in r["names"])
+            errs = ", ".join(
+                f"{n} {r['error'][n]:+.4g} (std {r['final'][n]['std']:.3g})" for n in r["names"]
+            )
             print(f"{name} after {args.duration:g} s: {errs}")
-            print(f"  NEES {r['nees']:.2f} (dof {len(r['names'])}), tr(P)/tr(CRLB sensor-only) "
-                  f"{r['efficiency_trP_over_trCRLB']:.3f}, tr(P)/tr(posterior CRLB) "
-                  f"{r['efficiency_trP_over_trPCRLB']:.3f}, counters {r['counters']}")
+            print(
+                f"  NEES {r['nees']:.2f} (dof {len(r['names'])}), tr(P)/tr(CRLB sensor-only) "
+                f"{r['efficiency_trP_over_trCRLB']:.3f}, tr(P)/tr(posterior CRLB) "
+                f"{r['efficiency_trP_over_trPCRLB']:.3f}, counters {r['counters']}"
+            )
     Path(f"{args.out}.json").write_text(json.dumps(out, indent=1))
     plot(out["convergence"], f"{args.out}.png")
     print(f"wrote {args.out}.json and {args.out}.png")

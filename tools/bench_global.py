@@ -33,32 +33,57 @@ def _stats(values: list[float]) -> dict:
     if not values:
         return {"n": 0}
     a = np.asarray(values, dtype=float)
-    return {"n": len(a), "median": float(np.median(a)), "p95": float(np.percentile(a, 95)),
-            "max": float(a.max()), "mean": float(a.mean()), "std": float(a.std())}
+    return {
+        "n": len(a),
+        "median": float(np.median(a)),
+        "p95": float(np.percentile(a, 95)),
+        "max": float(a.max()),
+        "mean": float(a.mean()),
+        "std": float(a.std()),
+    }
 
 
 def _run(scenario, seed: int, planner: str, time_limit: float) -> dict:
     t0 = time.perf_counter()
     kp = build_global_planner(scenario)
     build_s = time.perf_counter() - t0
-    plan = kp.solve(scenario.start.position_m, scenario.start.velocity_mps, scenario.goal,
-                    seed=seed, planner=planner, time_limit_s=time_limit)
-    return {"scenario": scenario.name, "seed": seed, "status": plan.status.value,
-            "solved": plan.solved, "message": plan.message, "solve_time_s": plan.solve_time_s,
-            "build_time_s": build_s, "wall_time_s": time.perf_counter() - t0,
-            "path_length_m": plan.path_length_m if plan.solved else None,
-            "min_clearance_m": plan.min_clearance_m if plan.solved else None,
-            "duration_s": plan.duration_s, "obstacles": len(scenario.world.obstacles),
-            "straight_line_m": float(np.linalg.norm(np.subtract(scenario.goal.position_m,
-                                                                 scenario.start.position_m)))}
+    plan = kp.solve(
+        scenario.start.position_m,
+        scenario.start.velocity_mps,
+        scenario.goal,
+        seed=seed,
+        planner=planner,
+        time_limit_s=time_limit,
+    )
+    return {
+        "scenario": scenario.name,
+        "seed": seed,
+        "status": plan.status.value,
+        "solved": plan.solved,
+        "message": plan.message,
+        "solve_time_s": plan.solve_time_s,
+        "build_time_s": build_s,
+        "wall_time_s": time.perf_counter() - t0,
+        "path_length_m": plan.path_length_m if plan.solved else None,
+        "min_clearance_m": plan.min_clearance_m if plan.solved else None,
+        "duration_s": plan.duration_s,
+        "obstacles": len(scenario.world.obstacles),
+        "straight_line_m": float(
+            np.linalg.norm(np.subtract(scenario.goal.position_m, scenario.start.position_m))
+        ),
+    }
 
 
 def _summary(name: str, runs: list[dict]) -> dict:
     solved = [r for r in runs if r["solved"]]
-    cut_off = [r for r in runs if r["status"] == PlanStatus.TIMEOUT.value
-               and "cut off" in r["message"]]
+    cut_off = [
+        r for r in runs if r["status"] == PlanStatus.TIMEOUT.value and "cut off" in r["message"]
+    ]
     return {
-        "name": name, "runs": len(runs), "solved": len(solved), "proven_cut_off": len(cut_off),
+        "name": name,
+        "runs": len(runs),
+        "solved": len(solved),
+        "proven_cut_off": len(cut_off),
         "success_rate": len(solved) / len(runs) if runs else math.nan,
         "solve_time_s": _stats([r["solve_time_s"] for r in solved]),
         "solve_time_all_s": _stats([r["solve_time_s"] for r in runs]),
@@ -75,9 +100,11 @@ def _print(s: dict) -> None:
     if s["proven_cut_off"]:
         line += f" (proven cut off {s['proven_cut_off']})"
     if t.get("n"):
-        line += (f"  solve median {t['median']:.3f} s p95 {t['p95']:.3f} s max {t['max']:.3f} s"
-                 f"  length median {length['median']:.2f} m"
-                 f"  clearance min {s['min_clearance_min_m']:.3f} m")
+        line += (
+            f"  solve median {t['median']:.3f} s p95 {t['p95']:.3f} s max {t['max']:.3f} s"
+            f"  length median {length['median']:.2f} m"
+            f"  clearance min {s['min_clearance_min_m']:.3f} m"
+        )
     print(line)
 
 
@@ -94,25 +121,33 @@ def main(argv=None) -> int:
     clutter = load_scenario(SCENARIOS / "granite_clutter.toml")
     groups["granite_clutter"] = [
         _run(with_clutter_seed(clutter, k), k + 1, args.planner, args.time_limit)
-        for k in range(args.n)]
+        for k in range(args.n)
+    ]
     for name in ("granite_payload", "granite_room", "iss_jpm_cargo", "iss_node2_to_jpm"):
         s = load_scenario(SCENARIOS / f"{name}.toml")
-        groups[name] = [_run(s, seed, args.planner, args.time_limit)
-                        for seed in range(1, args.repeats + 1)]
+        groups[name] = [
+            _run(s, seed, args.planner, args.time_limit) for seed in range(1, args.repeats + 1)
+        ]
 
     summaries = []
-    print(f"global planner benchmark: planner {args.planner}, time limit {args.time_limit:g} s, "
-          f"{platform.processor() or platform.machine()}, python {sys.version.split()[0]}")
+    print(
+        f"global planner benchmark: planner {args.planner}, time limit {args.time_limit:g} s, "
+        f"{platform.processor() or platform.machine()}, python {sys.version.split()[0]}"
+    )
     for name, runs in groups.items():
         s = _summary(name, runs)
         clear = [r["min_clearance_m"] for r in runs if r["solved"]]
         s["min_clearance_min_m"] = min(clear) if clear else math.nan
         _print(s)
         summaries.append(s)
-    payload = {"planner": args.planner, "time_limit_s": args.time_limit,
-               "paper_reference_s": {"mean": 3.59, "std": 3.63},
-               "goal": {"median_s": 0.1, "p95_s": 0.5, "solved": "50/50"},
-               "summaries": summaries, "runs": groups}
+    payload = {
+        "planner": args.planner,
+        "time_limit_s": args.time_limit,
+        "paper_reference_s": {"mean": 3.59, "std": 3.63},
+        "goal": {"median_s": 0.1, "p95_s": 0.5, "solved": "50/50"},
+        "summaries": summaries,
+        "runs": groups,
+    }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(payload, indent=2, default=float) + "\n")
     print(f"written {args.out}")

@@ -28,9 +28,11 @@ except ImportError:  # pragma: no cover - not installed in every venv
     def threadpool_limits(_n):
         return nullcontext()
 
+
 from rattle6d.estimation.coordinates import ParameterCoordinates
 from rattle6d.estimation.fisher import FisherModel, fisher_information
-from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF, InertialParameters
+from rattle6d.model.mode import NAMES_3DOF, NAMES_6DOF
+from rattle6d.model.parameters import InertialParameters
 from rattle6d.planning.information import criterion_value
 from rattle6d.planning.local import LocalPlanner
 from rattle6d.planning.local_constraints import BoxKeepIn, sphere_keep_out
@@ -44,14 +46,18 @@ CASES = {
         "std": [0.1, 0.02, 0.02, 0.2],
         "x0": np.zeros(6),
         "offset": np.array([0.3, 0.2, 0.0, 0.0, 0.0, 0.0]),
-        "constraints": lambda: [sphere_keep_out([0.15, 0.1], 0.04),
-                                BoxKeepIn([-2.0, -2.0], [2.0, 2.0])],
+        "constraints": lambda: [
+            sphere_keep_out([0.15, 0.1], 0.04),
+            BoxKeepIn([-2.0, -2.0], [2.0, 2.0]),
+        ],
         "gamma": 1000.0,
     },
     "iss": {
-        "body": InertialParameters(15.27, [0.01, -0.02, 0.03],
-                                   [[0.30, 0.01, -0.01], [0.01, 0.35, 0.005],
-                                    [-0.01, 0.005, 0.32]]),
+        "body": InertialParameters(
+            15.27,
+            [0.01, -0.02, 0.03],
+            [[0.30, 0.01, -0.01], [0.01, 0.35, 0.005], [-0.01, 0.005, 0.32]],
+        ),
         "names": NAMES_6DOF,
         "std": [0.1, 0.02, 0.02, 0.02, 0.2, 0.2, 0.2, 0.05, 0.05, 0.05],
         "x0": np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(6)],
@@ -64,8 +70,13 @@ CASES = {
 
 def _stats(values):
     a = np.asarray(values, dtype=float)
-    return {"median": float(np.median(a)), "p95": float(np.percentile(a, 95)),
-            "min": float(a.min()), "max": float(a.max()), "n": int(a.size)}
+    return {
+        "median": float(np.median(a)),
+        "p95": float(np.percentile(a, 95)),
+        "min": float(a.min()),
+        "max": float(a.max()),
+        "n": int(a.size),
+    }
 
 
 def _waypoint(x, offset):
@@ -91,9 +102,16 @@ def bench_case(mode, solver, repeats, overrides):
     fisher = FisherModel(coords, TWIST_STD)
     nv = 6 if mode == "iss" else 3
     tw = slice(7, 13) if mode == "iss" else slice(3, 6)
-    out = {"mode": mode, "solver": solver, "build_s": build_s, "formulation": planner.formulation,
-           "stage_states": (planner.model.nz_exact if planner.formulation == "exact"
-                            else planner.model.nz_projected), "config": overrides}
+    out = {
+        "mode": mode,
+        "solver": solver,
+        "build_s": build_s,
+        "formulation": planner.formulation,
+        "stage_states": (
+            planner.model.nz_exact if planner.formulation == "exact" else planner.model.nz_projected
+        ),
+        "config": overrides,
+    }
     criteria = {}
     for gamma in (0.0, case["gamma"]):
         key = f"gamma_{gamma:g}"
@@ -116,25 +134,36 @@ def bench_case(mode, solver, repeats, overrides):
             x_now = plan.states[3].copy()
             x_now[tw] += rng.normal(scale=1e-4, size=nv)
             eta_k = eta_k + 0.01 * np.abs(eta_k).clip(1e-3) * rng.normal(size=eta.size) * 0.3
-            plan = planner.plan(x_now, _waypoint(x_now, case["offset"]), eta_k, prior, gamma,
-                                weights=w)
+            plan = planner.plan(
+                x_now, _waypoint(x_now, case["offset"]), eta_k, prior, gamma, weights=w
+            )
             warm_t.append(plan.solve_time_s)
             warm_it.append(plan.iterations)
             warm_ok += plan.success
         out[key] = {
-            "cold_ms": _stats(np.array(cold_t) * 1e3), "cold_iterations": _stats(cold_it),
-            "cold_success": ok / repeats, "warm_ms": _stats(np.array(warm_t) * 1e3),
-            "warm_iterations": _stats(warm_it), "warm_success": warm_ok / repeats,
-            "criterion_A": criteria[gamma], "input_effort": effort,
+            "cold_ms": _stats(np.array(cold_t) * 1e3),
+            "cold_iterations": _stats(cold_it),
+            "cold_success": ok / repeats,
+            "warm_ms": _stats(np.array(warm_t) * 1e3),
+            "warm_iterations": _stats(warm_it),
+            "warm_success": warm_ok / repeats,
+            "criterion_A": criteria[gamma],
+            "input_effort": effort,
         }
-        print(f"{mode:7s} {solver:6s} gamma={gamma:<6g} cold {np.median(cold_t)*1e3:7.1f} ms "
-              f"(p95 {np.percentile(cold_t, 95)*1e3:7.1f}, it {np.median(cold_it):4.0f}, "
-              f"ok {ok}/{repeats})  warm {np.median(warm_t)*1e3:7.1f} ms "
-              f"(p95 {np.percentile(warm_t, 95)*1e3:7.1f}, it {np.median(warm_it):4.0f}, "
-              f"ok {warm_ok}/{repeats})  tr(W CRLB) {criteria[gamma]:.4g}", flush=True)
+        print(
+            f"{mode:7s} {solver:6s} gamma={gamma:<6g} cold {np.median(cold_t) * 1e3:7.1f} ms "
+            f"(p95 {np.percentile(cold_t, 95) * 1e3:7.1f}, it {np.median(cold_it):4.0f}, "
+            f"ok {ok}/{repeats})  warm {np.median(warm_t) * 1e3:7.1f} ms "
+            f"(p95 {np.percentile(warm_t, 95) * 1e3:7.1f}, it {np.median(warm_it):4.0f}, "
+            f"ok {warm_ok}/{repeats})  tr(W CRLB) {criteria[gamma]:.4g}",
+            flush=True,
+        )
     out["criterion_ratio"] = criteria[case["gamma"]] / criteria[0.0]
-    print(f"{mode:7s} {solver:6s} info gain: tr(W CRLB) gamma>0 / gamma=0 = "
-          f"{out['criterion_ratio']:.3f} (build {build_s:.1f} s)", flush=True)
+    print(
+        f"{mode:7s} {solver:6s} info gain: tr(W CRLB) gamma>0 / gamma=0 = "
+        f"{out['criterion_ratio']:.3f} (build {build_s:.1f} s)",
+        flush=True,
+    )
     return out
 
 

@@ -71,11 +71,11 @@ def main() -> None:
     parser.add_argument("--no-compile", action="store_true", help="CasADi VM, no gcc")
     args = parser.parse_args()
 
-    robot = load_robot(RobotSpec(mode="iss", attachments=(URDF_DIR / "cargo_bag.urdf",),
-                                 payload=0))  # fmt: skip
+    robot = load_robot(RobotSpec(mode="iss", attachments=(URDF_DIR / "cargo_bag.urdf",), payload=0))
     truth = robot.parameters
-    estimate = InertialParameters(truth.mass_kg * 0.8, truth.com_body_m * 0.8,
-                                  truth.inertia_com_kgm2 * 1.2)  # fmt: skip
+    estimate = InertialParameters(
+        truth.mass_kg * 0.8, truth.com_body_m * 0.8, truth.inertia_com_kgm2 * 1.2
+    )
     theta = estimate.named()
     dyn = FreeFlyerDynamics("iss", "named")
     settings = NmpcSettings(horizon_steps=args.horizon, compile=not args.no_compile)
@@ -83,8 +83,9 @@ def main() -> None:
     model = TrackingModel(dyn, compile=settings.compile)
     t_model = time.perf_counter() - t0
     rti = RtiController(dyn, settings, model)
-    baseline_settings = NmpcSettings(horizon_steps=args.horizon, time_budget_s=10.0,
-                                     compile=settings.compile)  # fmt: skip
+    baseline_settings = NmpcSettings(
+        horizon_steps=args.horizon, time_budget_s=10.0, compile=settings.compile
+    )
     ipopt = IpoptController(dyn, baseline_settings, model)
     n = args.horizon
     x0 = np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(6)]
@@ -94,8 +95,15 @@ def main() -> None:
     for name, ctl in (("rti", rti), ("ipopt", ipopt)):
         sim = TruthSimulator(robot, seed=args.seed)
         sim.reset(start)
-        runs[name] = {"ctl": ctl, "sim": sim, "meas": sim.measure().state, "err": [], "u": [],
-                      "inputs": [], "cpu": []}  # fmt: skip
+        runs[name] = {
+            "ctl": ctl,
+            "sim": sim,
+            "meas": sim.measure().state,
+            "err": [],
+            "u": [],
+            "inputs": [],
+            "cpu": [],
+        }
 
     limiter = threadpool_limits(limits=1) if threadpool_limits else None
     for k in range(args.steps):
@@ -148,14 +156,25 @@ def main() -> None:
         limiter.unregister()
 
     result = {
-        "machine": {"python": platform.python_version(), "cpu_count": os.cpu_count(),
-                    "load_avg_1min": os.getloadavg()[0],
-                    "blas_threads_limited": "threadpoolctl" if threadpool_limits
-                    else "OPENBLAS_NUM_THREADS=1"},
-        "problem": {"mode": "iss", "horizon": n, "dt_s": settings.dt_s, "steps": args.steps,
-                    "parameter_error": 0.2, "compiled": model.compiled,
-                    "model_build_s": t_model, "plant": "rattle6d.sim.TruthSimulator"},
-    }  # fmt: skip
+        "machine": {
+            "python": platform.python_version(),
+            "cpu_count": os.cpu_count(),
+            "load_avg_1min": os.getloadavg()[0],
+            "blas_threads_limited": "threadpoolctl"
+            if threadpool_limits
+            else "OPENBLAS_NUM_THREADS=1",
+        },
+        "problem": {
+            "mode": "iss",
+            "horizon": n,
+            "dt_s": settings.dt_s,
+            "steps": args.steps,
+            "parameter_error": 0.2,
+            "compiled": model.compiled,
+            "model_build_s": t_model,
+            "plant": "rattle6d.sim.TruthSimulator",
+        },
+    }
     for name, run in runs.items():
         ctl = run["ctl"]
         err = np.array(run["err"])
@@ -176,8 +195,11 @@ def main() -> None:
             "attitude_error_max_rad": float(att.max()),
             "max_input_over_limit": float(np.max(np.abs(u) / ctl.u_max)),
         }
-    result["rti_alone"] = {**summary(alone.stats.solve_times_s), "cpu_time": summary(cpu_alone),
-                           "fallbacks": alone.stats.fallbacks}  # fmt: skip
+    result["rti_alone"] = {
+        **summary(alone.stats.solve_times_s),
+        "cpu_time": summary(cpu_alone),
+        "fallbacks": alone.stats.fallbacks,
+    }
     result["rti_breakdown"] = {key: summary(v) for key, v in parts.items() if v}
     result["speedup_median"] = result["ipopt"]["median_ms"] / result["rti"]["median_ms"]
     result["speedup_p99"] = result["ipopt"]["p99_ms"] / result["rti"]["p99_ms"]
@@ -187,16 +209,20 @@ def main() -> None:
     result["max_input_difference_over_limit_after_10_steps"] = float(np.max(du[10:]))
     result["first_step_input_difference_over_limit"] = float(np.max(du[0]))
     result["same_state_input_difference_over_limit"] = {
-        "max": float(np.max(same_state)), "median": float(np.median(same_state)),
-        "states": len(same_state)}  # fmt: skip
+        "max": float(np.max(same_state)),
+        "median": float(np.median(same_state)),
+        "states": len(same_state),
+    }
 
     for name in ("rti", "ipopt"):
         r = result[name]
-        print(f"{name:6s} wall median {r['median_ms']:7.3f} ms  p99 {r['p99_ms']:7.3f} ms  "
-              f"(cpu median {r['cpu_time']['median_ms']:.3f} p99 {r['cpu_time']['p99_ms']:.3f})  "
-              f"max {r['max_ms']:7.2f} ms  it {r['iterations_median']:.0f}  "
-              f"fallbacks {r['fallbacks']}  pos rms {1e3 * r['position_error_rms_m']:.2f} mm  "
-              f"att rms {1e3 * r['attitude_error_rms_rad']:.2f} mrad")  # fmt: skip
+        print(
+            f"{name:6s} wall median {r['median_ms']:7.3f} ms  p99 {r['p99_ms']:7.3f} ms  "
+            f"(cpu median {r['cpu_time']['median_ms']:.3f} p99 {r['cpu_time']['p99_ms']:.3f})  "
+            f"max {r['max_ms']:7.2f} ms  it {r['iterations_median']:.0f}  "
+            f"fallbacks {r['fallbacks']}  pos rms {1e3 * r['position_error_rms_m']:.2f} mm  "
+            f"att rms {1e3 * r['attitude_error_rms_rad']:.2f} mrad"
+        )
     r = result["rti_alone"]
     print(
         f"rti alone wall median {r['median_ms']:.3f} ms  p99 {r['p99_ms']:.3f} ms  "
@@ -209,12 +235,14 @@ def main() -> None:
     )
     for key, v in result["rti_breakdown"].items():
         print(f"  rti {key:10s} median {v['median_ms']:.3f} ms  p99 {v['p99_ms']:.3f} ms")
-    print(f"speedup median {result['speedup_median']:.1f}x  p99 {result['speedup_p99']:.1f}x  "
-          f"|u_rti - u_ipopt| / u_max max {result['max_input_difference_over_limit']:.2e} "
-          f"median {result['median_input_difference_over_limit']:.2e} "
-          f"(first step {result['first_step_input_difference_over_limit']:.2e}, max after 10 "
-          f"steps {result['max_input_difference_over_limit_after_10_steps']:.2e})  "
-          f"(load {result['machine']['load_avg_1min']:.2f})")  # fmt: skip
+    print(
+        f"speedup median {result['speedup_median']:.1f}x  p99 {result['speedup_p99']:.1f}x  "
+        f"|u_rti - u_ipopt| / u_max max {result['max_input_difference_over_limit']:.2e} "
+        f"median {result['median_input_difference_over_limit']:.2e} "
+        f"(first step {result['first_step_input_difference_over_limit']:.2e}, max after 10 "
+        f"steps {result['max_input_difference_over_limit_after_10_steps']:.2e})  "
+        f"(load {result['machine']['load_avg_1min']:.2f})"
+    )
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(result, f, indent=2)

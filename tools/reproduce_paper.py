@@ -36,16 +36,24 @@ def render(data: dict) -> str:
     ]
     paper = {"m": "-3.71 %", "Izz": "-38.05 %"}
     for name, row in t["parameters"].items():
-        lines.append(f"| variance of {name} | {row['variance_change_pct']:+.1f} % | "
-                     f"{paper.get(name, 'poorly observable')} |")
+        lines.append(
+            f"| variance of {name} | {row['variance_change_pct']:+.1f} % | "
+            f"{paper.get(name, 'poorly observable')} |"
+        )
     for name, row in t["parameters"].items():
-        lines.append(f"| mean abs. error of {name} | {row['error_info']:.3g} vs "
-                     f"{row['error_nominal']:.3g} | |")
+        lines.append(
+            f"| mean abs. error of {name} | {row['error_info']:.3g} vs "
+            f"{row['error_nominal']:.3g} | |"
+        )
     ttg = t["time_to_goal_s"]
-    lines.append(f"| time to goal | {ttg['info']:.1f} s vs {ttg['nominal']:.1f} s "
-                 f"({ttg['change_pct']:+.1f} %) | |")
-    lines.append(f"| fuel (integral of force) | {t['fuel_Ns']['info']:.2f} N s vs "
-                 f"{t['fuel_Ns']['nominal']:.2f} N s ({t['fuel_Ns']['change_pct']:+.1f} %) | |")
+    lines.append(
+        f"| time to goal | {ttg['info']:.1f} s vs {ttg['nominal']:.1f} s "
+        f"({ttg['change_pct']:+.1f} %) | |"
+    )
+    lines.append(
+        f"| fuel (integral of force) | {t['fuel_Ns']['info']:.2f} N s vs "
+        f"{t['fuel_Ns']['nominal']:.2f} N s ({t['fuel_Ns']['change_pct']:+.1f} %) | |"
+    )
     r = t["reached"]
     lines.append(f"| goal reached | {r['info']}/{r['runs']} vs {r['nominal']}/{r['runs']} | |")
     return "\n".join(lines)
@@ -66,9 +74,20 @@ def main() -> int:
         print("README table is up to date" if ok else "README table differs from " + str(RESULT))
         return 0 if ok else 1
     out = ROOT / "runs" / "granite_payload-compare"
-    subprocess.run([sys.executable, "-m", "rattle6d.cli", "compare",
-                    str(ROOT / "scenarios" / "granite_payload.toml"), "--seeds", str(args.seeds),
-                    "--out", str(out)], check=True)  # fmt: skip
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "rattle6d.cli",
+            "compare",
+            str(ROOT / "scenarios" / "granite_payload.toml"),
+            "--seeds",
+            str(args.seeds),
+            "--out",
+            str(out),
+        ],
+        check=True,
+    )
     RESULT.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(out / "compare.json", RESULT)
     text = readme.read_text()

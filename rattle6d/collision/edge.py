@@ -43,9 +43,13 @@ def sweep_margin_m(speed_mps: float, max_accel_mps2: float, period_s: float) -> 
     return 0.5 * period_s * (speed_mps + max_accel_mps2 * period_s)
 
 
-def is_motion_free(world: CollisionWorld,
-                   state_at: Callable[[float], tuple[Sequence[float], float]],
-                   duration_s: float, period_s: float, max_accel_mps2: float) -> bool:
+def is_motion_free(
+    world: CollisionWorld,
+    state_at: Callable[[float], tuple[Sequence[float], float]],
+    duration_s: float,
+    period_s: float,
+    max_accel_mps2: float,
+) -> bool:
     """Exact (uncached) check of a motion at a period of at most ``period_s``.
 
     Args:

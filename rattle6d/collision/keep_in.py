@@ -30,8 +30,9 @@ def keep_in_complement(keep_in: Sequence[AlignedBox], region: AlignedBox) -> lis
         Axis-aligned boxes whose union is the part of ``region`` outside every keep-in box.
     """
     lo, hi = np.asarray(region.min_m, float), np.asarray(region.max_m, float)
-    boxes = [(np.maximum(np.asarray(b.min_m), lo), np.minimum(np.asarray(b.max_m), hi))
-             for b in keep_in]
+    boxes = [
+        (np.maximum(np.asarray(b.min_m), lo), np.minimum(np.asarray(b.max_m), hi)) for b in keep_in
+    ]
     boxes = [(a, b) for a, b in boxes if np.all(b > a)]
     cuts = []
     for axis in range(3):
@@ -56,13 +57,16 @@ def keep_in_complement(keep_in: Sequence[AlignedBox], region: AlignedBox) -> lis
                 while i2 + 1 < nx and todo[i2 + 1, j, k]:
                     i2 += 1
                 j2 = j
-                while j2 + 1 < ny and todo[i:i2 + 1, j2 + 1, k].all():
+                while j2 + 1 < ny and todo[i : i2 + 1, j2 + 1, k].all():
                     j2 += 1
                 k2 = k
-                while k2 + 1 < nz and todo[i:i2 + 1, j:j2 + 1, k2 + 1].all():
+                while k2 + 1 < nz and todo[i : i2 + 1, j : j2 + 1, k2 + 1].all():
                     k2 += 1
-                todo[i:i2 + 1, j:j2 + 1, k:k2 + 1] = False
-                out.append(AlignedBox(
-                    (float(cuts[0][i]), float(cuts[1][j]), float(cuts[2][k])),
-                    (float(cuts[0][i2 + 1]), float(cuts[1][j2 + 1]), float(cuts[2][k2 + 1]))))
+                todo[i : i2 + 1, j : j2 + 1, k : k2 + 1] = False
+                out.append(
+                    AlignedBox(
+                        (float(cuts[0][i]), float(cuts[1][j]), float(cuts[2][k])),
+                        (float(cuts[0][i2 + 1]), float(cuts[1][j2 + 1]), float(cuts[2][k2 + 1])),
+                    )
+                )
     return out

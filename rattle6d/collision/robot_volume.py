@@ -29,6 +29,8 @@ from typing import Literal, Protocol
 import coal
 import numpy as np
 
+from rattle6d.model.mode import mode_spec
+
 _N_RIM = 32
 
 
@@ -45,19 +47,27 @@ def part_hull_points(part: CollisionPartLike) -> np.ndarray:
     g = part.geometry
     if isinstance(g, coal.Box):
         h = np.asarray(g.halfSide, dtype=float)
-        local = np.array([[sx * h[0], sy * h[1], sz * h[2]]
-                          for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        local = np.array(
+            [
+                [sx * h[0], sy * h[1], sz * h[2]]
+                for sx in (-1, 1)
+                for sy in (-1, 1)
+                for sz in (-1, 1)
+            ]
+        )
     elif isinstance(g, coal.Cylinder):
         r = g.radius / math.cos(math.pi / _N_RIM)
         a = np.linspace(0.0, 2 * math.pi, _N_RIM, endpoint=False)
         rim = np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
-        local = np.vstack([np.column_stack([rim, np.full(_N_RIM, z)])
-                           for z in (-g.halfLength, g.halfLength)])
+        local = np.vstack(
+            [np.column_stack([rim, np.full(_N_RIM, z)]) for z in (-g.halfLength, g.halfLength)]
+        )
     else:
         g.computeLocalAABB()
         lo, hi = np.asarray(g.aabb_local.min_), np.asarray(g.aabb_local.max_)
-        local = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                          for z in (lo[2], hi[2])])
+        local = np.array(
+            [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+        )
     T = np.asarray(part.placement_in_body, dtype=float)
     return local @ T[:3, :3].T + T[:3, 3]
 
@@ -91,9 +101,13 @@ class RobotVolume:
         return float(np.linalg.norm(np.abs(self.offset_world_m) + np.asarray(self.half_extent_m)))
 
 
-def robot_volume(parts: Sequence[CollisionPartLike], mode: Literal["granite", "iss"],
-                 policy: Literal["fixed", "any"], margin_m: float = 0.0,
-                 rotation_world_body: np.ndarray | None = None) -> RobotVolume:
+def robot_volume(
+    parts: Sequence[CollisionPartLike],
+    mode: Literal["granite", "iss"],
+    policy: Literal["fixed", "any"],
+    margin_m: float = 0.0,
+    rotation_world_body: np.ndarray | None = None,
+) -> RobotVolume:
     """Bounding volume of the robot for translational planning.
 
     Args:
@@ -114,13 +128,19 @@ def robot_volume(parts: Sequence[CollisionPartLike], mode: Literal["granite", "i
         w = pts @ R.T
         lo, hi = w.min(axis=0) - margin_m, w.max(axis=0) + margin_m
         half = 0.5 * (hi - lo)
-        return RobotVolume(coal.Box(*(2 * half)), tuple(0.5 * (lo + hi)), "fixed", margin_m,
-                           tuple(half))
-    if mode == "iss":
+        return RobotVolume(
+            coal.Box(*(2 * half)), tuple(0.5 * (lo + hi)), "fixed", margin_m, tuple(half)
+        )
+    if not mode_spec(mode).planar:
         r = float(np.linalg.norm(pts, axis=1).max()) + margin_m
         return RobotVolume(coal.Sphere(r), (0.0, 0.0, 0.0), "any", margin_m, (r, r, r))
     r = float(np.hypot(pts[:, 0], pts[:, 1]).max()) + margin_m
     z_lo, z_hi = float(pts[:, 2].min()) - margin_m, float(pts[:, 2].max()) + margin_m
     half_h = 0.5 * (z_hi - z_lo)
-    return RobotVolume(coal.Cylinder(r, 2 * half_h), (0.0, 0.0, 0.5 * (z_lo + z_hi)), "any",
-                       margin_m, (r, r, half_h))
+    return RobotVolume(
+        coal.Cylinder(r, 2 * half_h),
+        (0.0, 0.0, 0.5 * (z_lo + z_hi)),
+        "any",
+        margin_m,
+        (r, r, half_h),
+    )

@@ -35,7 +35,8 @@ def obstacle_object(obstacle: Obstacle) -> coal.CollisionObject:
 
 def box_object(box: AlignedBox) -> coal.CollisionObject:
     """Coal collision object of an axis-aligned box (keep-out zone or keep-in wall)."""
-    obj = coal.CollisionObject(coal.Box(*box.size_m),
-                               coal.Transform3s(np.eye(3), np.asarray(box.center_m)))
+    obj = coal.CollisionObject(
+        coal.Box(*box.size_m), coal.Transform3s(np.eye(3), np.asarray(box.center_m))
+    )
     obj.computeAABB()
     return obj

@@ -65,15 +65,22 @@ class CollisionWorld:
         parts: Exact collision parts (body frame) for attitude-aware clearance.
     """
 
-    def __init__(self, world: World, volume: RobotVolume, center_region: AlignedBox,
-                 parts: Sequence[CollisionPartLike] = ()) -> None:
+    def __init__(
+        self,
+        world: World,
+        volume: RobotVolume,
+        center_region: AlignedBox,
+        parts: Sequence[CollisionPartLike] = (),
+    ) -> None:
         self.world = world
         self.volume = volume
         self.center_region = center_region
         self.parts = tuple(parts)
         pad = volume.reach_m + 0.05
-        self.wall_region = AlignedBox(tuple(a - pad for a in center_region.min_m),  # type: ignore
-                                      tuple(b + pad for b in center_region.max_m))
+        self.wall_region = AlignedBox(
+            tuple(a - pad for a in center_region.min_m),  # type: ignore
+            tuple(b + pad for b in center_region.max_m),
+        )
         self.walls = tuple(keep_in_complement(world.keep_in, self.wall_region))
         self._objects = [box_object(b) for b in self.walls]
         self._objects += [box_object(b) for b in world.keep_out]
@@ -101,9 +108,13 @@ class CollisionWorld:
     # -- construction ---------------------------------------------------------------------
     def with_obstacles(self, extra: Sequence[Obstacle]) -> CollisionWorld:
         """A new world with ``extra`` obstacles added (same robot volume and region)."""
-        world = World(keep_in=self.world.keep_in, keep_out=self.world.keep_out,
-                      obstacles=self.world.obstacles + tuple(extra), random=self.world.random,
-                      zone_files=self.world.zone_files)
+        world = World(
+            keep_in=self.world.keep_in,
+            keep_out=self.world.keep_out,
+            obstacles=self.world.obstacles + tuple(extra),
+            random=self.world.random,
+            zone_files=self.world.zone_files,
+        )
         return CollisionWorld(world, self.volume, self.center_region, self.parts)
 
     def with_volume(self, volume: RobotVolume) -> CollisionWorld:
@@ -178,8 +189,9 @@ class CollisionWorld:
         self._balls.clear()
         self._cells.clear()
 
-    def clearance(self, position_m: Sequence[float],
-                  rotation_world_body: np.ndarray | None = None) -> Clearance:
+    def clearance(
+        self, position_m: Sequence[float], rotation_world_body: np.ndarray | None = None
+    ) -> Clearance:
         """Signed distance and nearest points of the robot at a pose.
 
         Args:
@@ -197,8 +209,14 @@ class CollisionWorld:
             if not self.parts:
                 raise ValueError("clearance at an attitude needs the robot's collision parts")
             R = np.asarray(rotation_world_body, dtype=float)
-            shapes = [(part.geometry, R @ part.placement_in_body[:3, :3],
-                       p + R @ part.placement_in_body[:3, 3]) for part in self.parts]
+            shapes = [
+                (
+                    part.geometry,
+                    R @ part.placement_in_body[:3, :3],
+                    p + R @ part.placement_in_body[:3, 3],
+                )
+                for part in self.parts
+            ]
         best: Clearance | None = None
         req = coal.DistanceRequest()
         req.enable_signed_distance = True
@@ -225,11 +243,15 @@ class CollisionWorld:
             for i in near:
                 other = self._objects[int(i)]
                 res = coal.DistanceResult()
-                d = coal.distance(geometry, pose, other.collisionGeometry(),
-                                  other.getTransform(), req, res)
+                d = coal.distance(
+                    geometry, pose, other.collisionGeometry(), other.getTransform(), req, res
+                )
                 if best is None or d < best.distance_m:
-                    best = Clearance(float(d), tuple(np.asarray(res.getNearestPoint1()).tolist()),
-                                     tuple(np.asarray(res.getNearestPoint2()).tolist()))
+                    best = Clearance(
+                        float(d),
+                        tuple(np.asarray(res.getNearestPoint1()).tolist()),
+                        tuple(np.asarray(res.getNearestPoint2()).tolist()),
+                    )
         assert best is not None
         return best
 
@@ -239,13 +261,16 @@ class CollisionWorld:
         return len(self._objects)
 
     def __repr__(self) -> str:
-        return (f"CollisionWorld({len(self.walls)} keep-in walls, {len(self.world.keep_out)} "
-                f"keep-outs, {len(self.world.obstacles)} obstacles, volume "
-                f"{type(self.volume.shape).__name__} ({self.volume.policy}))")
+        return (
+            f"CollisionWorld({len(self.walls)} keep-in walls, {len(self.world.keep_out)} "
+            f"keep-outs, {len(self.world.obstacles)} obstacles, volume "
+            f"{type(self.volume.shape).__name__} ({self.volume.policy}))"
+        )
 
 
-def position_is_free_exact(world: CollisionWorld, position_m: Sequence[float],
-                           margin_m: float = 0.0) -> bool:
+def position_is_free_exact(
+    world: CollisionWorld, position_m: Sequence[float], margin_m: float = 0.0
+) -> bool:
     """Uncached validity test (for re-validation and tests): free by more than ``margin_m``."""
     x, y, z = (float(v) for v in position_m)
     return world.in_center_region(x, y, z) and world.distance_m(x, y, z) > margin_m

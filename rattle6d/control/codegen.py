@@ -67,8 +67,10 @@ def compile_functions(name: str, functions: list[ca.Function]) -> dict[str, ca.F
             out = Path(tmp) / "lib.so"
             run = subprocess.run(
                 ["gcc", *CFLAGS, str(c_file), "-o", str(out), "-lm"],
-                capture_output=True, text=True, check=False,
-            )  # fmt: skip
+                capture_output=True,
+                text=True,
+                check=False,
+            )
             if run.returncode != 0:
                 raise RuntimeError(f"gcc failed on {name}: {run.stderr.strip()[:300]}")
             os.replace(out, library)  # atomic: concurrent builders never see half a file

@@ -105,12 +105,16 @@ class TrackingController(abc.ABC):
         """
         t0 = time.perf_counter()
         x0, x_ref, u_ref, theta = self._as_arrays(x_measured, x_ref, u_ref, theta)
-        if not (np.isfinite(x0).all() and np.isfinite(x_ref).all()
-                and np.isfinite(u_ref).all() and np.isfinite(theta).all()):  # fmt: skip
+        if not (
+            np.isfinite(x0).all()
+            and np.isfinite(x_ref).all()
+            and np.isfinite(u_ref).all()
+            and np.isfinite(theta).all()
+        ):
             return self._fallback(ControlStatus.NON_FINITE_INPUT, x0, t0, 0)
         if not self._parameters_physical(theta):
             return self._fallback(ControlStatus.INVALID_PARAMETERS, x0, t0, 0)
-        if self.mode == "iss":
+        if not self.mode.planar:
             norm = np.linalg.norm(x0[3:7])
             if not norm > 1e-6:  # a zero quaternion is no attitude
                 return self._fallback(ControlStatus.NON_FINITE_INPUT, x0, t0, 0)
@@ -138,9 +142,17 @@ class TrackingController(abc.ABC):
             return self._fallback(ControlStatus.LATE, x0, t0, sol.iterations)
         self._plan = u_seq
         self._fallback_run = 0
-        return self._record(ControlStep(u_seq[0].copy(), ControlStatus.SOLVED,
-                                        time.perf_counter() - t0, sol.iterations, None,
-                                        u_seq, sol.x_predicted))  # fmt: skip
+        return self._record(
+            ControlStep(
+                u_seq[0].copy(),
+                ControlStatus.SOLVED,
+                time.perf_counter() - t0,
+                sol.iterations,
+                None,
+                u_seq,
+                sol.x_predicted,
+            )
+        )
 
     # ---- subclass hook --------------------------------------------------------------
     @abc.abstractmethod
@@ -159,17 +171,28 @@ class TrackingController(abc.ABC):
             self._plan = shift_sequence(self._plan)
             kind = "shifted"
         else:
-            u = braking_input(self.mode, x0, self.u_max, s.braking_speed_mps,
-                              s.braking_rate_radps)  # fmt: skip
+            u = braking_input(self.mode, x0, self.u_max, s.braking_speed_mps, s.braking_rate_radps)
             self._plan = np.tile(u, (self.n, 1))
             kind = "braking"
-        return self._record(ControlStep(self._plan[0].copy(), status, time.perf_counter() - t0,
-                                        iterations, kind, self._plan.copy()))  # fmt: skip
+        return self._record(
+            ControlStep(
+                self._plan[0].copy(),
+                status,
+                time.perf_counter() - t0,
+                iterations,
+                kind,
+                self._plan.copy(),
+            )
+        )
 
     def _as_arrays(self, x, x_ref, u_ref, theta):
         d = self.dynamics
-        shapes = {"x_measured": (d.nx,), "x_ref": (self.n + 1, d.nx), "u_ref": (self.n, d.nu),
-                  "theta": (d.ntheta,)}  # fmt: skip
+        shapes = {
+            "x_measured": (d.nx,),
+            "x_ref": (self.n + 1, d.nx),
+            "u_ref": (self.n, d.nu),
+            "theta": (d.ntheta,),
+        }
         out = []
         for (name, shape), value in zip(shapes.items(), (x, x_ref, u_ref, theta), strict=True):
             arr = np.asarray(value, dtype=float)
@@ -184,10 +207,11 @@ class TrackingController(abc.ABC):
             return self._theta_ok
         p = self.dynamics.parametrisation
         try:
-            if self.mode == "granite":
+            if self.mode.planar:
                 m, izz = theta[0], theta[3]
-                ok = m > 0 and (izz > 0 if p == "named" else izz - (theta[1] ** 2 + theta[2] ** 2)
-                                / m > 0)  # fmt: skip
+                ok = m > 0 and (
+                    izz > 0 if p == "named" else izz - (theta[1] ** 2 + theta[2] ** 2) / m > 0
+                )
             elif p == "named":
                 InertialParameters.from_named(theta)
                 ok = True

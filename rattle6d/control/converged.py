@@ -65,11 +65,17 @@ class IpoptController(TrackingController):
         p = ca.vertcat(x_meas, ca.vec(x_ref), ca.vec(u_ref), theta)
         nlp = {"x": ca.vertcat(*w), "p": p, "f": cost, "g": ca.vertcat(*gaps)}
         opts = {
-            "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-            "ipopt.tol": tol, "ipopt.max_iter": max_iter, "error_on_fail": False,
-            "ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
-            "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-4,
-        }  # fmt: skip
+            "ipopt.print_level": 0,
+            "print_time": False,
+            "ipopt.sb": "yes",
+            "ipopt.tol": tol,
+            "ipopt.max_iter": max_iter,
+            "error_on_fail": False,
+            "ipopt.warm_start_init_point": "yes",
+            "ipopt.warm_start_bound_push": 1e-9,
+            "ipopt.warm_start_mult_bound_push": 1e-9,
+            "ipopt.mu_init": 1e-4,
+        }
         self.solver = ca.nlpsol("tracking_ipopt", "ipopt", nlp, opts)
         self._nw = n * (nx + nu) + nx
         self._ng = (n + 1) * nx
@@ -83,9 +89,10 @@ class IpoptController(TrackingController):
         th, dts = ca.MX.sym("theta", d.ntheta), ca.MX.sym("dt")
         acc = d.step.mapaccum("acc", n, [0], [0])
         self.rollout = ca.Function(
-            "rollout", [x0s, us_, th, dts],
+            "rollout",
+            [x0s, us_, th, dts],
             [ca.horzcat(x0s, acc(x0s, us_, ca.repmat(th, 1, n), ca.repmat(dts, 1, n)))],
-        )  # fmt: skip
+        )
         self._lam_g: np.ndarray | None = None
         self._lam_x: np.ndarray | None = None
 
@@ -110,8 +117,14 @@ class IpoptController(TrackingController):
         if not np.isfinite(x_guess).all():
             return Solution(ControlStatus.NON_FINITE_OUTPUT, None, None, 0)
         p = np.concatenate([x0, x_ref.ravel(), u_ref.ravel(), theta])
-        args = {"x0": self._pack(x_guess, u_guess), "p": p, "lbx": self._lbx,
-                "ubx": self._ubx, "lbg": 0.0, "ubg": 0.0}  # fmt: skip
+        args = {
+            "x0": self._pack(x_guess, u_guess),
+            "p": p,
+            "lbx": self._lbx,
+            "ubx": self._ubx,
+            "lbg": 0.0,
+            "ubg": 0.0,
+        }
         if self._lam_g is not None:
             lam_g = self._lam_g.reshape(n + 1, d.nx)
             args["lam_g0"] = np.vstack([lam_g[1:], lam_g[-1:]]).ravel()
@@ -124,8 +137,11 @@ class IpoptController(TrackingController):
         iterations = int(stats.get("iter_count", 0))
         if not stats.get("success", False):
             self._lam_g = self._lam_x = None
-            status = (ControlStatus.INFEASIBLE if stats.get("return_status") in _INFEASIBLE
-                      else ControlStatus.SOLVER_FAILED)  # fmt: skip
+            status = (
+                ControlStatus.INFEASIBLE
+                if stats.get("return_status") in _INFEASIBLE
+                else ControlStatus.SOLVER_FAILED
+            )
             return Solution(status, None, None, iterations)
         self._lam_g = np.asarray(out["lam_g"]).ravel()
         self._lam_x = np.asarray(out["lam_x"]).ravel()

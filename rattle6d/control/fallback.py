@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rattle6d.dynamics.free_flyer import LAYOUT
+from rattle6d.model.mode import ModeSpec, mode_spec
 
 
 def shift_sequence(u_sequence: np.ndarray) -> np.ndarray:
@@ -13,7 +13,11 @@ def shift_sequence(u_sequence: np.ndarray) -> np.ndarray:
 
 
 def braking_input(
-    mode: str, x: np.ndarray, u_max: np.ndarray, speed_sat_mps: float, rate_sat_radps: float
+    mode: ModeSpec | str,
+    x: np.ndarray,
+    u_max: np.ndarray,
+    speed_sat_mps: float,
+    rate_sat_radps: float,
 ) -> np.ndarray:
     r"""Input opposing the body velocity and angular rate, within the box.
 
@@ -25,7 +29,7 @@ def braking_input(
     non-finite state gives zero input.
 
     Args:
-        mode: ``"iss"`` or ``"granite"``.
+        mode: The mode (state layout).
         x: Measured state.
         u_max: Symmetric input bound (nu,).
         speed_sat_mps: Speed at which the force saturates [m/s].
@@ -34,13 +38,13 @@ def braking_input(
     Returns:
         The body-frame input (nu,).
     """
-    layout = LAYOUT[mode]
+    mode = mode_spec(mode)
     x = np.asarray(x, dtype=float)
     nu = u_max.shape[0]
-    if x.shape != (layout.angular_velocity.stop,) or not np.all(np.isfinite(x)):
+    if x.shape != (mode.nx,) or not np.all(np.isfinite(x)):
         return np.zeros(nu)
-    v = x[layout.velocity]
-    w = x[layout.angular_velocity]
+    v = x[mode.velocity]
+    w = x[mode.angular_velocity]
     n_lin = v.shape[0]
     force = -u_max[:n_lin] * np.clip(v / speed_sat_mps, -1.0, 1.0)
     torque = -u_max[n_lin:] * np.clip(w / rate_sat_radps, -1.0, 1.0)

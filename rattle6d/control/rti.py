@@ -59,15 +59,28 @@ class RtiController(TrackingController):
         xs, a, b = rollout(x0, u, ca.repmat(theta, 1, n), ca.repmat(dt, 1, n))
         r, e = self.model.residual.map(n)(xs, x_ref[:, 1:])
         outs = [ca.densify(v) for v in (ca.horzcat(x0, xs), a, b, r, e)]
-        self.linearise = ca.Function("rti_linearise", [x0, u, theta, dt, x_ref], outs,
-                                     ["x0", "U", "theta", "dt", "X_ref"],
-                                     ["X", "A", "B", "r", "E"])  # fmt: skip
+        self.linearise = ca.Function(
+            "rti_linearise",
+            [x0, u, theta, dt, x_ref],
+            outs,
+            ["x0", "U", "theta", "dt", "X_ref"],
+            ["X", "A", "B", "r", "E"],
+        )
         # Flat buffers bound once (C-contiguous 1-D: FunctionBuffer needs it).
-        self._in = [np.zeros(d.nx), np.zeros(n * d.nu), np.zeros(d.ntheta),
-                    np.array([self.settings.dt_s]), np.zeros((n + 1) * d.nx)]  # fmt: skip
-        self._out = [np.zeros((n + 1) * d.nx), np.zeros(n * d.ndx * d.ndx),
-                     np.zeros(n * d.ndx * d.nu), np.zeros(n * d.ndx),
-                     np.zeros(n * d.ndx * d.ndx)]  # fmt: skip
+        self._in = [
+            np.zeros(d.nx),
+            np.zeros(n * d.nu),
+            np.zeros(d.ntheta),
+            np.array([self.settings.dt_s]),
+            np.zeros((n + 1) * d.nx),
+        ]
+        self._out = [
+            np.zeros((n + 1) * d.nx),
+            np.zeros(n * d.ndx * d.ndx),
+            np.zeros(n * d.ndx * d.nu),
+            np.zeros(n * d.ndx),
+            np.zeros(n * d.ndx * d.ndx),
+        ]
         self._buffer, self._eval = self.linearise.buffer()
         for i, arr in enumerate(self._in):
             self._buffer.set_arg(i, memoryview(arr))
@@ -106,9 +119,13 @@ class RtiController(TrackingController):
         self._in[4][:] = np.ravel(x_ref)
         self._eval()
         xs, a, b, r, e = self._out
-        return (xs.reshape(n + 1, d.nx), a.reshape(n, d.ndx, d.ndx).transpose(0, 2, 1),
-                b.reshape(n, d.nu, d.ndx).transpose(0, 2, 1), r.reshape(n, d.ndx),
-                e.reshape(n, d.ndx, d.ndx).transpose(0, 2, 1))  # fmt: skip
+        return (
+            xs.reshape(n + 1, d.nx),
+            a.reshape(n, d.ndx, d.ndx).transpose(0, 2, 1),
+            b.reshape(n, d.nu, d.ndx).transpose(0, 2, 1),
+            r.reshape(n, d.ndx),
+            e.reshape(n, d.ndx, d.ndx).transpose(0, 2, 1),
+        )
 
     def build_qp(self, x0, x_ref, u_ref, theta, u_guess):
         """The condensed QP ``(H, g, lb, ub)`` around the rollout of ``u_guess``."""
@@ -146,8 +163,7 @@ class RtiController(TrackingController):
         u_seq = u_guess + du.reshape(self.n, self.dynamics.nu)
         return Solution(ControlStatus.SOLVED, u_seq, xs.copy(), iterations)
 
-    def solve_converged(self, x0, x_ref, u_ref, theta, u_guess=None, max_iterations=50,
-                        tol=1e-10):  # fmt: skip
+    def solve_converged(self, x0, x_ref, u_ref, theta, u_guess=None, max_iterations=50, tol=1e-10):
         """Iterate the Gauss-Newton SQP to convergence from one state (no shifting).
 
         A check of the RTI's fixed point (the same KKT point as the converged

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rattle6d.exceptions import Rattle6dError
+from rattle6d.model.mode import ModeSpec, mode_spec
 
 
 class ControlSettingsError(Rattle6dError):
@@ -39,19 +40,20 @@ class CostWeights:
     torque: float = 100.0
     terminal: float = 10.0
 
-    def state_diagonal(self, mode: str) -> np.ndarray:
+    def state_diagonal(self, mode: ModeSpec) -> np.ndarray:
         """Diagonal of Q in the tangent layout of ``mode`` (12 or 6 entries)."""
-        if mode == "iss":
-            groups = (self.position, self.attitude, self.velocity, self.angular_velocity)
-            return np.repeat(np.array(groups, dtype=float), 3)
-        return np.array([self.position, self.position, self.attitude, self.velocity,
-                         self.velocity, self.angular_velocity], dtype=float)  # fmt: skip
+        mode = mode_spec(mode)
+        return np.concatenate(
+            [
+                mode.axis_values(self.position, self.attitude),
+                mode.axis_values(self.velocity, self.angular_velocity),
+            ]
+        )
 
-    def input_diagonal(self, mode: str) -> np.ndarray:
+    def input_diagonal(self, mode: ModeSpec) -> np.ndarray:
         """Diagonal of R in the input layout of ``mode`` (6 or 3 entries)."""
-        if mode == "iss":
-            return np.repeat(np.array([self.force, self.torque], dtype=float), 3)
-        return np.array([self.force, self.force, self.torque], dtype=float)
+        mode = mode_spec(mode)
+        return mode.axis_values(self.force, self.torque)
 
 
 @dataclass(frozen=True)
@@ -96,8 +98,13 @@ class NmpcSettings:
             raise ControlSettingsError(
                 f"horizon_steps must be a positive integer, got {self.horizon_steps!r}"
             )
-        for name in ("dt_s", "time_budget_s", "qp_eps_abs", "braking_speed_mps",
-                     "braking_rate_radps"):  # fmt: skip
+        for name in (
+            "dt_s",
+            "time_budget_s",
+            "qp_eps_abs",
+            "braking_speed_mps",
+            "braking_rate_radps",
+        ):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ControlSettingsError(f"{name} must be finite and > 0, got {value!r}")
@@ -112,13 +119,10 @@ class NmpcSettings:
                 "max_qp_iterations must be >= 1 and max_shifted_fallback_steps >= 0"
             )
 
-    def input_bound(self, mode: str) -> np.ndarray:
+    def input_bound(self, mode: ModeSpec) -> np.ndarray:
         """Symmetric input bound ``u_max`` (``-u_max <= u <= u_max``) for ``mode``."""
-        force = np.asarray(self.force_limit_N, dtype=float)
-        torque = np.asarray(self.torque_limit_Nm, dtype=float)
-        if mode == "iss":
-            return np.concatenate([force, torque])
-        return np.array([force[0], force[1], torque[2]])
+        mode = mode_spec(mode)
+        return mode.wrench(self.force_limit_N, self.torque_limit_Nm)
 
 
 def nmpc_settings_from_scenario(controller, limits, **overrides) -> NmpcSettings:
@@ -137,14 +141,21 @@ def nmpc_settings_from_scenario(controller, limits, **overrides) -> NmpcSettings
     """
     w = controller.weights
     weights = CostWeights(
-        position=w.position, attitude=w.attitude, velocity=w.velocity,
-        angular_velocity=w.angular_velocity, force=w.force, torque=w.torque,
+        position=w.position,
+        attitude=w.attitude,
+        velocity=w.velocity,
+        angular_velocity=w.angular_velocity,
+        force=w.force,
+        torque=w.torque,
         terminal=w.terminal,
-    )  # fmt: skip
+    )
     kwargs = dict(
-        horizon_steps=controller.horizon_steps, dt_s=controller.dt_s, weights=weights,
-        force_limit_N=tuple(limits.force_body_N), torque_limit_Nm=tuple(limits.torque_body_Nm),
+        horizon_steps=controller.horizon_steps,
+        dt_s=controller.dt_s,
+        weights=weights,
+        force_limit_N=tuple(limits.force_body_N),
+        torque_limit_Nm=tuple(limits.torque_body_Nm),
         time_budget_s=0.5 / controller.rate_hz,
-    )  # fmt: skip
+    )
     kwargs.update(overrides)
     return NmpcSettings(**kwargs)

@@ -24,11 +24,13 @@ import casadi as ca
 
 from rattle6d.control.codegen import compile_functions, compiler_available
 from rattle6d.dynamics.free_flyer import FreeFlyerDynamics, quaternion_multiply
+from rattle6d.model.mode import ModeSpec, mode_spec
 
 
-def tracking_residual_expr(mode: str, x, x_ref):
+def tracking_residual_expr(mode: ModeSpec | str, x, x_ref):
     """Tangent-space tracking residual ``r(x, x_ref)`` (CasADi expression)."""
-    if mode == "granite":
+    mode = mode_spec(mode)
+    if mode.planar:
         dyaw = x[2] - x_ref[2]
         yaw_err = ca.atan2(ca.sin(dyaw), ca.cos(dyaw))
         return ca.vertcat(x[0:2] - x_ref[0:2], yaw_err, x[3:6] - x_ref[3:6])
@@ -43,7 +45,7 @@ class TrackingModel:
 
     Attributes:
         dynamics: The :class:`~rattle6d.dynamics.FreeFlyerDynamics` it wraps.
-        mode: ``"iss"`` or ``"granite"``.
+        mode: The mode of the dynamics.
         stage: ``(x, u, theta, dt) -> (x_next, A, B)``: ``dynamics.step`` and its
             tangent Jacobians (``dynamics.step_tangent_jacobians``) in one Function.
         residual: ``(x, x_ref) -> (r, E)``.
@@ -63,20 +65,25 @@ class TrackingModel:
         dx = ca.SX.sym("dx", ndx)
         a, b, _ = dynamics.step_tangent_jacobians(x, u, theta, dt)
         stage = ca.Function(
-            "rattle6d_stage", [x, u, theta, dt], [dynamics.step(x, u, theta, dt), a, b],
-            ["x", "u", "theta", "dt"], ["x_next", "A", "B"],
-        )  # fmt: skip
+            "rattle6d_stage",
+            [x, u, theta, dt],
+            [dynamics.step(x, u, theta, dt), a, b],
+            ["x", "u", "theta", "dt"],
+            ["x_next", "A", "B"],
+        )
         r = tracking_residual_expr(self.mode, x, x_ref)
         r_pert = tracking_residual_expr(self.mode, dynamics.integrate_fn(x, dx), x_ref)
         e = ca.substitute(ca.jacobian(r_pert, dx), dx, ca.DM.zeros(ndx))
-        residual = ca.Function("rattle6d_residual", [x, x_ref], [r, ca.densify(e)],
-                               ["x", "x_ref"], ["r", "E"])  # fmt: skip
+        residual = ca.Function(
+            "rattle6d_residual", [x, x_ref], [r, ca.densify(e)], ["x", "x_ref"], ["r", "E"]
+        )
         self.residual_sx = ca.Function("residual_sx", [x, x_ref], [r])
         self.compiled = False
         if compile and compiler_available():
             try:
-                lib = compile_functions(f"tracking_{self.mode}_{dynamics.parametrisation}",
-                                        [stage, residual])  # fmt: skip
+                lib = compile_functions(
+                    f"tracking_{self.mode.name}_{dynamics.parametrisation}", [stage, residual]
+                )
                 stage, residual = lib["rattle6d_stage"], lib["rattle6d_residual"]
                 self.compiled = True
             except (RuntimeError, OSError) as err:  # keep the VM Functions

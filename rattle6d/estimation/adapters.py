@@ -8,7 +8,8 @@ import numpy as np
 
 from rattle6d.estimation.settings import EkfSettings
 from rattle6d.exceptions import EstimationError
-from rattle6d.model.parameters import NAMES_6DOF, InertialParameters
+from rattle6d.model.mode import NAMES_6DOF
+from rattle6d.model.parameters import InertialParameters
 from rattle6d.sim.actuators import wrench_limits
 from rattle6d.sim.settings import SimulatorSettings
 
@@ -36,8 +37,9 @@ def matched_to_simulator(
         multiplicative_noise_std=a.multiplicative_noise_std,
         wrench_noise_correlation_s=1.0 / sim.rate_hz,
         actuator_time_constant_s=a.time_constant_s,
-        wrench_limit=(base.wrench_limit if mode is None
-                      else tuple(float(v) for v in wrench_limits(a, mode))),
+        wrench_limit=(
+            base.wrench_limit if mode is None else tuple(float(v) for v in wrench_limits(a, mode))
+        ),
     )
 
 
@@ -51,8 +53,10 @@ def prior_from_scenario(section, nominal: InertialParameters) -> InertialParamet
     named = dict(zip(NAMES_6DOF, nominal.named(), strict=True))
     for key, value in section.initial_guess.items():
         if key not in named:
-            raise EstimationError(f"estimator.initial_guess: unknown parameter '{key}'; "
-                                  f"allowed: {', '.join(NAMES_6DOF)}")  # fmt: skip
+            raise EstimationError(
+                f"estimator.initial_guess: unknown parameter '{key}'; "
+                f"allowed: {', '.join(NAMES_6DOF)}"
+            )
         named[key] = float(value)
     return InertialParameters.from_named(np.array([named[n] for n in NAMES_6DOF]))
 

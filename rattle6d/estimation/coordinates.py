@@ -37,25 +37,18 @@ import casadi as ca
 import numpy as np
 
 from rattle6d.exceptions import EstimationError
-from rattle6d.model.parameters import (
-    NAMES_3DOF,
-    NAMES_6DOF,
-    InertialParameters,
-    named_to_pi_expr,
-)
-from rattle6d.model.spec import Mode
+from rattle6d.model.mode import ModeSpec, mode_spec
+from rattle6d.model.parameters import InertialParameters, named_to_pi_expr
 
-#: Coordinate names per mode (same order as the named parameters they stand for).
-COORDINATE_NAMES = {
-    "iss": ("log_m", "cx", "cy", "cz", "d1", "d2", "d3", "l21", "l31", "l32"),
-    "granite": ("log_m", "cx", "cy", "log_Izz"),
-}
+#: Coordinate names, 6-DOF and 3-DOF (same order as the named parameters they stand for).
+COORDINATE_NAMES_6DOF = ("log_m", "cx", "cy", "cz", "d1", "d2", "d3", "l21", "l31", "l32")
+COORDINATE_NAMES_3DOF = ("log_m", "cx", "cy", "log_Izz")
 _INERTIA_GROUPS = (("Ixx", "Iyy", "Izz"), ("Ixy", "Ixz", "Iyz"))
 
 
-def _named_from_xi_expr(mode: Mode, xi):
+def _named_from_xi_expr(mode: ModeSpec, xi):
     """Named parameters (``NAMES_6DOF`` or ``NAMES_3DOF``) from full coordinates."""
-    if mode == "granite":
+    if mode.planar:
         return ca.vertcat(ca.exp(xi[0]), xi[1], xi[2], ca.exp(xi[3]))
     low = ca.vertcat(
         ca.horzcat(ca.exp(xi[4]), 0, 0),
@@ -65,27 +58,36 @@ def _named_from_xi_expr(mode: Mode, xi):
     sigma = low @ low.T
     inertia = ca.trace(sigma) * ca.DM.eye(3) - sigma
     return ca.vertcat(
-        ca.exp(xi[0]), xi[1], xi[2], xi[3],
-        inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2],
-    )  # fmt: skip
+        ca.exp(xi[0]),
+        xi[1],
+        xi[2],
+        xi[3],
+        inertia[0, 0],
+        inertia[1, 1],
+        inertia[2, 2],
+        inertia[0, 1],
+        inertia[0, 2],
+        inertia[1, 2],
+    )
 
 
-def _xi_from_named(mode: Mode, named: np.ndarray) -> np.ndarray:
-    if mode == "granite":
+def _xi_from_named(mode: ModeSpec, named: np.ndarray) -> np.ndarray:
+    if mode.planar:
         return np.array([np.log(named[0]), named[1], named[2], np.log(named[3])])
     ixx, iyy, izz, ixy, ixz, iyz = named[4:]
     inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
     sigma = 0.5 * np.trace(inertia) * np.eye(3) - inertia
     low = np.linalg.cholesky(sigma)
-    return np.array([np.log(named[0]), *named[1:4], *np.log(np.diag(low)),
-                     low[1, 0], low[2, 0], low[2, 1]])  # fmt: skip
+    return np.array(
+        [np.log(named[0]), *named[1:4], *np.log(np.diag(low)), low[1, 0], low[2, 0], low[2, 1]]
+    )
 
 
 class ParameterCoordinates:
     """Map between the filter's coordinates ``eta`` (a subset of ``xi``) and bodies.
 
     Args:
-        mode: ``"iss"`` (10 named parameters) or ``"granite"`` (``m, cx, cy, Izz``).
+        mode: 6-DOF (10 named parameters) or 3-DOF (``m, cx, cy, Izz``).
         estimated: Names of the estimated parameters (subset of the mode's named
             set; in 6-DOF the inertia entries go by groups ``Ixx, Iyy, Izz`` and
             ``Ixy, Ixz, Iyz``).
@@ -100,21 +102,22 @@ class ParameterCoordinates:
         named_jacobian_fn: CasADi ``eta -> d named / d eta``.
     """
 
-    def __init__(self, mode: Mode, estimated: Sequence[str], reference: InertialParameters):
-        if mode not in COORDINATE_NAMES:
-            raise EstimationError(f"unknown mode {mode!r}; allowed: 'iss', 'granite'")
-        self.mode: Mode = mode
-        self.named_names = NAMES_6DOF if mode == "iss" else NAMES_3DOF
+    def __init__(
+        self, mode: ModeSpec | str, estimated: Sequence[str], reference: InertialParameters
+    ):
+        mode = mode_spec(mode)
+        self.mode = mode
+        self.named_names = mode.parameter_names
         unknown = [n for n in estimated if n not in self.named_names]
         if unknown:
             raise EstimationError(
-                f"cannot estimate {unknown} in mode {mode!r}; "
+                f"cannot estimate {unknown} in mode {mode.name!r}; "
                 f"allowed: {', '.join(self.named_names)}"
             )
         if not estimated:
             raise EstimationError("estimated parameter list is empty; name at least one")
         chosen = set(estimated)
-        if mode == "iss":
+        if not mode.planar:
             for group in _INERTIA_GROUPS:
                 hit = chosen.intersection(group)
                 if hit and len(hit) != 3:
@@ -124,7 +127,8 @@ class ParameterCoordinates:
                     )
         self.index = tuple(i for i, n in enumerate(self.named_names) if n in chosen)
         self.names = tuple(self.named_names[i] for i in self.index)
-        self.coordinate_names = tuple(COORDINATE_NAMES[mode][i] for i in self.index)
+        names = COORDINATE_NAMES_3DOF if mode.planar else COORDINATE_NAMES_6DOF
+        self.coordinate_names = tuple(names[i] for i in self.index)
         self.size = len(self.index)
         self.reference = reference
         self._xi_ref = _xi_from_named(mode, self._named_of(reference))
@@ -149,7 +153,7 @@ class ParameterCoordinates:
 
     # ---- numeric ------------------------------------------------------------------------
     def _named_of(self, body: InertialParameters) -> np.ndarray:
-        return body.named() if self.mode == "iss" else body.planar()
+        return self.mode.named_vector(body)
 
     def from_parameters(self, body: InertialParameters) -> np.ndarray:
         """Coordinates ``eta`` of a body (its non-estimated entries are ignored)."""
@@ -172,7 +176,7 @@ class ParameterCoordinates:
         (a real body for every ``Izz > 0``); ``cz`` from the reference.
         """
         named = self.to_named(eta)
-        if self.mode == "iss":
+        if not self.mode.planar:
             return InertialParameters.from_named(named)
         ref = self.reference.inertia_com_kgm2
         sigma_ref = 0.5 * np.trace(ref) - np.diag(ref)

@@ -6,7 +6,7 @@ the parameters, :math:`z = [\nu, \eta]`, with the random-walk parameter model
 :math:`\nu_{k+1} = \phi(\nu_k, u_k, \eta_k) + w_\nu`
 (:mod:`~rattle6d.estimation.twist_model`, RK4, paper eq. (1)); the measurement
 is the localization twist, :math:`y_k = \nu_k + n_k`, which is linear. This is
-the "symbolic dynamics Jacobians" option of issue #4, chosen over the regressor
+the "symbolic dynamics Jacobians" option, chosen over the regressor
 form :math:`w = Y(\nu, \dot\nu)\pi` because the latter needs accelerations,
 i.e. differences of noisy twists: the regressor then holds noise
 (errors-in-variables, a biased estimate) and consecutive equations share noise
@@ -44,11 +44,11 @@ import numpy as np
 from scipy.stats import chi2
 
 from rattle6d.estimation.coordinates import ParameterCoordinates
-from rattle6d.estimation.settings import DEFAULT_ESTIMATED, EkfSettings, resolved_std
+from rattle6d.estimation.settings import EkfSettings, resolved_std
 from rattle6d.estimation.twist_model import TwistModel
 from rattle6d.exceptions import EstimationError
-from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF, InertialParameters
-from rattle6d.model.spec import Mode
+from rattle6d.model.mode import NAMES_3DOF, NAMES_6DOF, ModeSpec, mode_spec
+from rattle6d.model.parameters import InertialParameters
 
 #: Updates between two full positive-definiteness checks (Cholesky) of P.
 FULL_CHECK_EVERY = 16
@@ -122,14 +122,17 @@ class ParameterEkf:
     """EKF on ``[twist, eta]``; see the module docstring for the model.
 
     Args:
-        mode: ``"iss"`` or ``"granite"``.
+        mode: The mode (:class:`~rattle6d.model.mode.ModeSpec` or its name).
         prior: Initial estimate of the body (also holds the parameters not estimated).
         settings: Filter settings.
     """
 
-    def __init__(self, mode: Mode, prior: InertialParameters, settings: EkfSettings | None = None):
+    def __init__(
+        self, mode: ModeSpec | str, prior: InertialParameters, settings: EkfSettings | None = None
+    ):
+        mode = mode_spec(mode)
         self.settings = s = settings or EkfSettings()
-        estimated = s.estimated or DEFAULT_ESTIMATED.get(mode, ())
+        estimated = s.estimated or mode.default_estimated
         self.coordinates = ParameterCoordinates(mode, estimated, prior)
         self.model = TwistModel(self.coordinates)
         self.mode = mode
@@ -139,15 +142,12 @@ class ParameterEkf:
         prior_std, walk = resolved_std(s, prior, self.names)
         self.prior_covariance = self.coordinates.covariance_from_named_std(prior, prior_std)
         self.walk_rate = self.coordinates.covariance_from_named_std(prior, walk)
-        n_lin = 3 if mode == "iss" else 2
-        n_ang = self.nv - n_lin
-        self.meas_var = np.array([s.velocity_noise_std_mps**2] * n_lin
-                                 + [s.angular_rate_noise_std_radps**2] * n_ang)  # fmt: skip
+        self.meas_var = (
+            mode.axis_values(s.velocity_noise_std_mps, s.angular_rate_noise_std_radps) ** 2
+        )
         self.R = np.diag(self.meas_var)
-        self.wrench_var = np.array([s.force_noise_std_N**2] * n_lin
-                                   + [s.torque_noise_std_Nm**2] * n_ang)  # fmt: skip
-        self.twist_density_var = np.array([s.twist_noise_density[0] ** 2] * n_lin
-                                          + [s.twist_noise_density[1] ** 2] * n_ang)  # fmt: skip
+        self.wrench_var = mode.axis_values(s.force_noise_std_N, s.torque_noise_std_Nm) ** 2
+        self.twist_density_var = mode.axis_values(*s.twist_noise_density) ** 2
         self.gate = s.chi2_gate if s.chi2_gate is not None else float(chi2.ppf(0.999, self.nv))
         self._prior_eta = self.coordinates.from_parameters(prior)
         self._limit = None
@@ -223,8 +223,11 @@ class ParameterEkf:
             False (and nothing changes but the clock) for a bad wrench or step.
         """
         wrench = np.asarray(wrench_body, dtype=float).ravel()
-        if (wrench.shape[0] != self.nv or not np.all(np.isfinite(wrench))
-                or not (np.isfinite(dt_s) and dt_s > 0)):  # fmt: skip
+        if (
+            wrench.shape[0] != self.nv
+            or not np.all(np.isfinite(wrench))
+            or not (np.isfinite(dt_s) and dt_s > 0)
+        ):
             self.counters.refused_predictions += 1
             return False
         self.time_s += dt_s
@@ -343,8 +346,16 @@ class ParameterEkf:
         named_cov = self.coordinates.named_covariance(eta, cov)
         std = np.sqrt(np.clip(np.diag(named_cov), 0.0, None))
         counters = EkfCounters(**vars(self.counters))
-        return Estimate(self.time_s, self.names, eta, cov, self.coordinates.to_parameters(eta),
-                        named, std, counters)  # fmt: skip
+        return Estimate(
+            self.time_s,
+            self.names,
+            eta,
+            cov,
+            self.coordinates.to_parameters(eta),
+            named,
+            std,
+            counters,
+        )
 
     def nees(self, truth: InertialParameters) -> float:
         """Normalised estimation error squared of the parameters in filter coordinates."""
@@ -392,10 +403,3 @@ class ParameterEkf:
         self.P = (vec * np.clip(eig, floor, None)) @ vec.T
         self.P = 0.5 * (self.P + self.P.T)
         self.counters.repaired_covariance += 1
-
-
-def require_mode(mode: str) -> Mode:
-    """Validate a mode name for the estimator."""
-    if mode not in ("iss", "granite"):
-        raise EstimationError(f"unknown mode {mode!r}; allowed: 'iss', 'granite'")
-    return mode  # type: ignore[return-value]

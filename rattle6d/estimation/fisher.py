@@ -16,7 +16,7 @@ the parameters, propagated through the discrete dynamics
 sensitivity are exactly this recursion; pose rows would add only integrals of
 it). The inverse of ``F`` is the Cramér-Rao lower bound (:mod:`.crlb`).
 
-API for the local planner (issue #5) — everything is CasADi, symbolic or numeric:
+API for the local planner — everything is CasADi, symbolic or numeric:
 
 * ``FisherModel(coordinates, twist_noise_std)`` builds once:
   ``sensitivity_step(v, u, eta, dt, S) -> S_next`` (``S``: nv x p),
@@ -41,18 +41,21 @@ from collections.abc import Sequence
 import casadi as ca
 import numpy as np
 
+from rattle6d.dynamics.integrators import rk4
+from rattle6d.dynamics.twist import twist_rate_expr
 from rattle6d.estimation.coordinates import ParameterCoordinates
-from rattle6d.estimation.twist_model import TwistModel, twist_rate_expr
+from rattle6d.estimation.twist_model import TwistModel
 from rattle6d.exceptions import EstimationError
+from rattle6d.model.mode import ModeSpec, mode_spec
 
 
-def twist_of_states(mode: str, states: np.ndarray) -> np.ndarray:
+def twist_of_states(mode: ModeSpec | str, states: np.ndarray) -> np.ndarray:
     """Twist rows (nv x N) of states given as columns (nx x N) or rows (N x nx)."""
+    mode = mode_spec(mode)
     states = np.asarray(states, dtype=float)
-    nx = 13 if mode == "iss" else 6
-    if states.shape[0] != nx and states.ndim == 2 and states.shape[1] == nx:
+    if states.shape[0] != mode.nx and states.ndim == 2 and states.shape[1] == mode.nx:
         states = states.T
-    return states[7:13] if mode == "iss" else states[3:6]
+    return states[mode.twist]
 
 
 class FisherModel:
@@ -77,8 +80,7 @@ class FisherModel:
         self.nv, self.np_, self.nu = nv, p, self.model.nu
         std = np.asarray(twist_noise_std, dtype=float).ravel()
         if std.shape[0] == 2:
-            n_lin = 3 if coordinates.mode == "iss" else 2
-            std = np.array([std[0]] * n_lin + [std[1]] * (nv - n_lin))
+            std = coordinates.mode.axis_values(std[0], std[1])
         if std.shape[0] != nv or not np.all(std > 0):
             raise EstimationError(f"twist_noise_std needs {nv} positive entries, got {std}")
         self.twist_noise_std = std
@@ -92,30 +94,28 @@ class FisherModel:
         info = ca.SX.sym("F", p, p)
         named = coordinates.to_named_fn(eta)
 
-        def rate(vv):
-            return twist_rate_expr(coordinates.mode, vv, u, named)
-
-        k1 = rate(v)
-        k2 = rate(v + dt / 2 * k1)
-        k3 = rate(v + dt / 2 * k2)
-        k4 = rate(v + dt * k3)
-        v_next = v + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        v_next = rk4(lambda vv: twist_rate_expr(coordinates.mode, vv, u, named), v, dt)
         # Directional derivatives: S_next = A S + G without forming A and G separately.
         s_next = ca.jtimes(v_next, v, sens) + ca.jacobian(v_next, eta)
         s_sym = ca.SX.sym("S", nv, p)
         stage_info = s_sym.T @ ca.diag(weight) @ s_sym
         self.sensitivity_step = ca.Function(
-            "sensitivity_step", [v, u, eta, dt, sens], [ca.densify(s_next)],
-            ["v", "u", "eta", "dt", "S"], ["S_next"],
-        )  # fmt: skip
+            "sensitivity_step",
+            [v, u, eta, dt, sens],
+            [ca.densify(s_next)],
+            ["v", "u", "eta", "dt", "S"],
+            ["S_next"],
+        )
         self.stage_information = ca.Function(
             "stage_information", [s_sym], [ca.densify(stage_info)], ["S"], ["F_k"]
         )
         self.stage = ca.Function(
-            "fim_stage", [v, u, eta, dt, sens, info],
+            "fim_stage",
+            [v, u, eta, dt, sens, info],
             [ca.densify(s_next), ca.densify(info + self.stage_information(s_next))],
-            ["v", "u", "eta", "dt", "S", "F"], ["S_next", "F_next"],
-        )  # fmt: skip
+            ["v", "u", "eta", "dt", "S", "F"],
+            ["S_next", "F_next"],
+        )
         self._trajectory_functions: dict[int, ca.Function] = {}
 
     def fim_expr(self, twists, wrenches, eta, dt, prior_information=None):
@@ -145,9 +145,12 @@ class FisherModel:
             prior = ca.MX.sym("F_prior", self.np_, self.np_)
             info = self.fim_expr(twists, wrenches, eta, dt, prior)
             self._trajectory_functions[n_steps] = ca.Function(
-                f"fim_{n_steps}", [twists, wrenches, eta, dt, prior], [info],
-                ["V", "U", "eta", "dt", "F_prior"], ["F"],
-            )  # fmt: skip
+                f"fim_{n_steps}",
+                [twists, wrenches, eta, dt, prior],
+                [info],
+                ["V", "U", "eta", "dt", "F_prior"],
+                ["F"],
+            )
         return self._trajectory_functions[n_steps]
 
 
@@ -189,11 +192,20 @@ def fisher_information(
         )
     dts = np.broadcast_to(np.asarray(dt_s, dtype=float), (n,))
     if initial_twist_information is not None:
-        return _fim_with_initial_twist(model, twists, wrenches, eta, dts, prior_information,
-                                       np.asarray(initial_twist_information, dtype=float))
+        return _fim_with_initial_twist(
+            model,
+            twists,
+            wrenches,
+            eta,
+            dts,
+            prior_information,
+            np.asarray(initial_twist_information, dtype=float),
+        )
     sens = np.zeros((model.nv, model.np_))
-    info = np.zeros((model.np_, model.np_)) if prior_information is None else np.array(
-        prior_information, dtype=float
+    info = (
+        np.zeros((model.np_, model.np_))
+        if prior_information is None
+        else np.array(prior_information, dtype=float)
     )
     step = model.sensitivity_step
     weight = 1.0 / model.twist_noise_std**2

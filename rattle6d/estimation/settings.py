@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rattle6d.exceptions import EstimationError
-from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF, InertialParameters
+from rattle6d.model.mode import NAMES_3DOF, NAMES_6DOF
+from rattle6d.model.parameters import InertialParameters
 
 #: Parameters estimated when the settings name none.
 DEFAULT_ESTIMATED = {"granite": NAMES_3DOF, "iss": NAMES_6DOF}
@@ -70,8 +71,13 @@ class EkfSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise EstimationError(f"EKF {name} must be finite and > 0, got {value}")
-        for name in ("force_noise_std_N", "torque_noise_std_Nm", "multiplicative_noise_std",
-                     "wrench_noise_correlation_s", "actuator_time_constant_s"):  # fmt: skip
+        for name in (
+            "force_noise_std_N",
+            "torque_noise_std_Nm",
+            "multiplicative_noise_std",
+            "wrench_noise_correlation_s",
+            "actuator_time_constant_s",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise EstimationError(f"EKF {name} must be finite and >= 0, got {value}")
@@ -105,10 +111,15 @@ def resolved_std(settings: EkfSettings, prior: InertialParameters, names: tuple[
     if unknown:
         raise EstimationError(f"unknown parameter names {unknown}; allowed: {NAMES_6DOF}")
     prior_std = np.array([settings.prior_std.get(n, defaults[n]) for n in names], dtype=float)
-    walk = np.array([settings.random_walk_std.get(n, 1e-4 * s) for n, s in
-                     zip(names, prior_std, strict=True)], dtype=float)  # fmt: skip
+    walk = np.array(
+        [settings.random_walk_std.get(n, 1e-4 * s) for n, s in zip(names, prior_std, strict=True)],
+        dtype=float,
+    )
     for what, vec in (("prior_std", prior_std), ("random_walk_std", walk)):
-        if not np.all(np.isfinite(vec)) or np.any(vec < 0) or (what == "prior_std"
-                                                               and np.any(vec <= 0)):  # fmt: skip
+        if (
+            not np.all(np.isfinite(vec))
+            or np.any(vec < 0)
+            or (what == "prior_std" and np.any(vec <= 0))
+        ):
             raise EstimationError(f"EKF {what} must be finite and positive, got {vec}")
     return prior_std, walk

@@ -6,8 +6,9 @@ from rattle6d.loop.result import RunResult, summarise
 from rattle6d.scenario import Scenario
 
 
-def run(scenario: Scenario, seed: int = 0, nominal: bool = False, progress=None,
-        inject=None) -> RunResult:
+def run(
+    scenario: Scenario, seed: int = 0, nominal: bool = False, progress=None, inject=None
+) -> RunResult:
     """Run RATTLE end to end on a scenario.
 
     Args:
@@ -23,8 +24,9 @@ def run(scenario: Scenario, seed: int = 0, nominal: bool = False, progress=None,
     from rattle6d.loop.rattle import run_loop
 
     outcome = run_loop(scenario, seed=seed, nominal=nominal, progress=progress, inject=inject)
-    return RunResult(outcome.status, summarise(outcome, scenario, seed, nominal), outcome,
-                     scenario, seed)
+    return RunResult(
+        outcome.status, summarise(outcome, scenario, seed, nominal), outcome, scenario, seed
+    )
 
 
 __all__ = ["RunResult", "run"]

@@ -16,7 +16,7 @@ def start_state(scenario: Scenario) -> np.ndarray:
     rotation = pin.Quaternion(q[3], q[0], q[1], q[2]).toRotationMatrix()
     v_body = rotation.T @ np.asarray(st.velocity_mps, dtype=float)
     w_body = np.asarray(st.angular_velocity_body_radps, dtype=float)
-    if scenario.mode == "granite":
+    if scenario.mode.planar:
         yaw = 2.0 * np.arctan2(q[2], q[3])
         return np.array([st.position_m[0], st.position_m[1], yaw, v_body[0], v_body[1], w_body[2]])
     return np.concatenate([np.asarray(st.position_m, dtype=float), q, v_body, w_body])

@@ -11,7 +11,6 @@ import pinocchio as pin
 from rattle6d.dynamics import FreeFlyerDynamics
 from rattle6d.dynamics.state import rotation_from_quat_xyzw
 from rattle6d.estimation.ekf import Estimate
-from rattle6d.model.parameters import named_indices
 from rattle6d.model.robot import Robot
 from rattle6d.planning.gamma import schedule_from_scenario
 from rattle6d.scenario import Scenario
@@ -48,8 +47,15 @@ class LocalStep:
         nominal: Gamma = 0 throughout.
     """
 
-    def __init__(self, scenario: Scenario, dynamics: FreeFlyerDynamics, robot: Robot,
-                 nominal: bool = False, global_planner=None, ekf=None) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        dynamics: FreeFlyerDynamics,
+        robot: Robot,
+        nominal: bool = False,
+        global_planner=None,
+        ekf=None,
+    ) -> None:
         self.scenario = scenario
         self.dynamics = dynamics
         self.robot = robot
@@ -58,7 +64,7 @@ class LocalStep:
         self.n = self.settings.horizon_steps
         self.dt = self.settings.dt_s
         self.mode = scenario.mode
-        self.dim = 2 if self.mode == "granite" else 3
+        self.dim = self.mode.n_lin
         self._progress_s = 0.0
         self._schedule = None
         self._schedule_horizon = None
@@ -66,8 +72,7 @@ class LocalStep:
         self._gplanner = global_planner
         self._ekf = ekf
         self._planner = self._build_planner() if global_planner is not None else None
-        self._est_index = (named_indices(self.mode == "granite", ekf.names)
-                           if ekf is not None else [])
+        self._est_index = self.mode.parameter_indices(ekf.names) if ekf is not None else []
         self.rejected_unsafe = 0
 
     def replace_global_planner(self, global_planner) -> None:
@@ -98,8 +103,9 @@ class LocalStep:
             cold_iteration_cap=0,
         )
         gp = self._gplanner
-        cons = local_constraints(self.scenario.world, gp.region, self.dim,
-                                 inflation_radius_m(self.robot, self.dim))
+        cons = local_constraints(
+            self.scenario.world, gp.region, self.dim, inflation_radius_m(self.robot, self.dim)
+        )
         return LocalPlanner(config, cons)
 
     # ---- gamma ---------------------------------------------------------------------------
@@ -124,8 +130,15 @@ class LocalStep:
         self._schedule_horizon = horizon_s
 
     # ---- planning ------------------------------------------------------------------------
-    def plan(self, t_s: float, x_now: np.ndarray, gplan, theta: np.ndarray, estimate: Estimate,
-             fail: bool = False) -> LocalResult:
+    def plan(
+        self,
+        t_s: float,
+        x_now: np.ndarray,
+        gplan,
+        theta: np.ndarray,
+        estimate: Estimate,
+        fail: bool = False,
+    ) -> LocalResult:
         """Local plan from ``x_now`` towards the global waypoint one horizon ahead."""
         self._ensure_schedule(max(gplan.duration_s, 1e-6))
         gamma = self.gamma_at(t_s, estimate)
@@ -136,8 +149,9 @@ class LocalStep:
             why = "injected failure" if fail else "no local planner"
             return LocalResult(*segment, (time.perf_counter() - t0) * 1e3, True, why, gamma)
         waypoint = segment[0][-1]
-        plan = self._planner.plan(x_now, waypoint, estimate.named, self._prior_information(
-            estimate), gamma)  # fmt: skip
+        plan = self._planner.plan(
+            x_now, waypoint, estimate.named, self._prior_information(estimate), gamma
+        )
         ms = (time.perf_counter() - t0) * 1e3
         if plan.fallback_used not in (None, "gamma_zero"):
             # the planner's own fallbacks (shifted previous plan, braking, hold) would stall
@@ -146,8 +160,14 @@ class LocalStep:
         if not self._is_free(plan.states):
             self.rejected_unsafe += 1
             return LocalResult(*segment, ms, True, "unsafe plan: global segment", gamma)
-        return LocalResult(plan.states, plan.inputs, ms, not plan.success,
-                           plan.fallback_used or plan.status, plan.gamma)
+        return LocalResult(
+            plan.states,
+            plan.inputs,
+            ms,
+            not plan.success,
+            plan.fallback_used or plan.status,
+            plan.gamma,
+        )
 
     def _prior_information(self, estimate: Estimate) -> np.ndarray:
         """Estimator information over the planner's full named set (paper eq. (5) prior).
@@ -168,8 +188,7 @@ class LocalStep:
         from rattle6d.loop.world_constraints import plan_is_free
 
         gp = self._gplanner
-        return plan_is_free(gp.collision, states[:, : self.dim], self.dim, gp.z_plane_m,
-                            gp.step_m)
+        return plan_is_free(gp.collision, states[:, : self.dim], self.dim, gp.z_plane_m, gp.step_m)
 
     def deviation_m(self, gplan, x_now: np.ndarray) -> float:
         """Distance of the robot from the rest of the global plan [m]."""
@@ -194,13 +213,13 @@ class LocalStep:
         ts = self._progress_s + self.dt * np.arange(self.n + 1)
         pv = np.array([gplan.state_at(t) for t in ts])
         mass = gplan.mass_kg
-        acc = np.diff(pv[:, self.dim:], axis=0) / self.dt
+        acc = np.diff(pv[:, self.dim :], axis=0) / self.dt
         return self._full_states(pv), self._body_inputs(mass * acc)
 
     def _full_states(self, pv: np.ndarray) -> np.ndarray:
         rot = self._attitude0
-        p, v = pv[:, : self.dim], pv[:, self.dim:]
-        if self.mode == "granite":
+        p, v = pv[:, : self.dim], pv[:, self.dim :]
+        if self.mode.planar:
             yaw = np.arctan2(rot[1, 0], rot[0, 0])
             vb = v @ rot[:2, :2]
             return np.column_stack([p, np.full(len(p), yaw), vb, np.zeros(len(p))])
@@ -210,7 +229,7 @@ class LocalStep:
 
     def _body_inputs(self, force_world: np.ndarray) -> np.ndarray:
         rot = self._attitude0
-        if self.mode == "granite":
+        if self.mode.planar:
             fb = force_world @ rot[:2, :2]
             return np.column_stack([fb, np.zeros(len(fb))])
         return np.column_stack([force_world @ rot, np.zeros((len(force_world), 3))])

@@ -23,13 +23,12 @@ import numpy as np
 from rattle6d.control.rti import RtiController
 from rattle6d.control.settings import nmpc_settings_from_scenario
 from rattle6d.dynamics import FreeFlyerDynamics
-from rattle6d.dynamics.state import rotation_world_body, velocity_world
+from rattle6d.dynamics.state import position3, rotation_world_body, velocity_world
 from rattle6d.estimation.adapters import ekf_settings_from_scenario, prior_from_scenario
 from rattle6d.estimation.ekf import Estimate, ParameterEkf
 from rattle6d.loop.bridge import start_state
 from rattle6d.loop.local_step import LocalStep
 from rattle6d.loop.reference import tracking_reference
-from rattle6d.model.parameters import named_indices
 from rattle6d.model.robot import load_robot
 from rattle6d.planning.global_planner import build_global_planner
 from rattle6d.scenario import Scenario
@@ -99,9 +98,13 @@ class LoopOutcome:
     loop_s: float = 0.0
 
 
-def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
-             progress: Progress | None = None,
-             inject: Callable[[str, float], bool] | None = None) -> LoopOutcome:
+def run_loop(
+    scenario: Scenario,
+    seed: int = 0,
+    nominal: bool = False,
+    progress: Progress | None = None,
+    inject: Callable[[str, float], bool] | None = None,
+) -> LoopOutcome:
     """Run RATTLE on a scenario (see the module docstring for the time line).
 
     Args:
@@ -118,33 +121,37 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
     wall0 = time.perf_counter()
     mode = scenario.mode
     robot = load_robot(scenario.robot)
-    sim_settings = simulator_settings_from_scenario(scenario.simulator, scenario.limits,
-                                                    scenario.robot)
+    sim_settings = simulator_settings_from_scenario(
+        scenario.simulator, scenario.limits, scenario.robot
+    )
     truth = TruthSimulator(robot, sim_settings, seed=seed)
     x0 = start_state(scenario)
     truth.reset(x0)
     # what the robot knows of itself before the grasp fills what the guess leaves out
     prior = prior_from_scenario(scenario.estimator, robot.robot_parameters)
-    ekf = ParameterEkf(mode, prior, ekf_settings_from_scenario(scenario.estimator, sim_settings,
-                                                               mode))
+    ekf = ParameterEkf(
+        mode, prior, ekf_settings_from_scenario(scenario.estimator, sim_settings, mode)
+    )
     names = tuple(ekf.names)
-    est_index = named_indices(mode == "granite", names)
+    est_index = mode.parameter_indices(names)
 
     dynamics = FreeFlyerDynamics(mode, "named")
     gplanner = build_global_planner(scenario, robot.collision_parts, mass_kg=prior.mass_kg)
     dim = gplanner.dim
-    gplan = gplanner.solve(x0[:dim], velocity_world(mode, x0), scenario.goal,
-                           seed=seed + scenario.planner.seed)
+    gplan = gplanner.solve(
+        x0[:dim], velocity_world(mode, x0), scenario.goal, seed=seed + scenario.planner.seed
+    )
     counters = LoopCounters()
     trace = LoopTrace()
     if not gplan.solved:
-        return _early_outcome("no_global_plan", trace, counters, wall0, names, ekf, gplan, robot,
-                              truth)
+        return _early_outcome(
+            "no_global_plan", trace, counters, wall0, names, ekf, gplan, robot, truth
+        )
     trace.global_plans.append(_positions3(gplan.waypoints[:, :dim], dim))
-    local = LocalStep(scenario, dynamics, robot, nominal=nominal, global_planner=gplanner,
-                      ekf=ekf)
-    controller = RtiController(dynamics, nmpc_settings_from_scenario(scenario.controller,
-                                                                       scenario.limits))
+    local = LocalStep(scenario, dynamics, robot, nominal=nominal, global_planner=gplanner, ekf=ekf)
+    controller = RtiController(
+        dynamics, nmpc_settings_from_scenario(scenario.controller, scenario.limits)
+    )
     ctrl_dt = 1.0 / scenario.controller.rate_hz
     lp = scenario.local_planner
     run = scenario.run
@@ -165,15 +172,22 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
         new_obstacles = []
         while obstacle_events and obstacle_events[0].time_s <= t + 1e-9:
             new_obstacles.append(obstacle_events.pop(0).obstacle)
-        deviated = (t >= next_local - 1e-9
-                    and local.deviation_m(gplan, truth.state) > REPLAN_DEVIATION_M)
+        deviated = (
+            t >= next_local - 1e-9 and local.deviation_m(gplan, truth.state) > REPLAN_DEVIATION_M
+        )
         if new_obstacles or deviated:
-            gplanner = gplanner.with_changes(extra_obstacles=tuple(new_obstacles),
-                                             mass_kg=float(ekf.estimate().parameters.mass_kg))
+            gplanner = gplanner.with_changes(
+                extra_obstacles=tuple(new_obstacles),
+                mass_kg=float(ekf.estimate().parameters.mass_kg),
+            )
             counters.global_replans += 1
             x_now = truth.state
-            new_plan = gplanner.solve(x_now[:dim], velocity_world(mode, x_now), scenario.goal,
-                                      seed=seed + scenario.planner.seed + counters.global_replans)
+            new_plan = gplanner.solve(
+                x_now[:dim],
+                velocity_world(mode, x_now),
+                scenario.goal,
+                seed=seed + scenario.planner.seed + counters.global_replans,
+            )
             if new_plan.solved:
                 gplan = new_plan
                 local.replace_global_planner(gplanner)
@@ -191,8 +205,9 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
         if t >= next_local - 1e-9:
             fail = inject is not None and inject("local", t)
             est = ekf.estimate()
-            result = local.plan(t, _safe_state(mode, x_meas, truth.state), gplan, theta_used, est,
-                                fail=fail)
+            result = local.plan(
+                t, _safe_state(mode, x_meas, truth.state), gplan, theta_used, est, fail=fail
+            )
             counters.local_plan_ms.append(result.solve_ms)
             counters.local_fallbacks += int(result.fallback)
             plan_t0, plan_states, plan_inputs = t, result.states, result.inputs
@@ -200,8 +215,9 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
             trace.local_plan_t0_s.append(t)
             next_local = t + lp.replan_period_s
         # -- NMPC ------------------------------------------------------------------------
-        x_ref, u_ref = tracking_reference(dynamics, plan_states, plan_inputs, lp.dt_s,
-                                          t - plan_t0, controller.n, ctrl_dt)
+        x_ref, u_ref = tracking_reference(
+            dynamics, plan_states, plan_inputs, lp.dt_s, t - plan_t0, controller.n, ctrl_dt
+        )
         x_ctrl = _safe_state(mode, x_meas, truth.state)
         if inject is not None and inject("nmpc", t):
             step = controller.step(x_ctrl, x_ref, u_ref, np.full_like(theta_used, np.nan))
@@ -238,15 +254,19 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
         gamma = local.gamma_at(t, est)
         _record(trace, truth, x_meas, u, est, est_index, gamma)
         if k % max(1, round(0.5 / ctrl_dt)) == 0 or k == 1:
-            clearance = gplanner.bare.clearance(_position3(truth.state, mode, gplanner.z_plane_m),
-                                                rotation_world_body(mode, truth.state)).distance_m
+            clearance = gplanner.bare.clearance(
+                position3(mode, truth.state, gplanner.z_plane_m),
+                rotation_world_body(mode, truth.state),
+            ).distance_m
             trace.clearance_m.append(clearance)
             if clearance < 0:
                 status = "collision"
                 break
         x_true = truth.state
-        if (np.linalg.norm(x_true[:dim] - goal_p) <= scenario.goal.tolerance_m
-                and np.linalg.norm(velocity_world(mode, x_true)) <= 0.02):
+        if (
+            np.linalg.norm(x_true[:dim] - goal_p) <= scenario.goal.tolerance_m
+            and np.linalg.norm(velocity_world(mode, x_true)) <= 0.02
+        ):
             status, t_goal = "reached", truth.time_s
             break
         if progress is not None:
@@ -258,9 +278,23 @@ def run_loop(scenario: Scenario, seed: int = 0, nominal: bool = False,
         nees = float(ekf.nees(truth.parameters))
     except Exception:
         nees = float("nan")
-    return LoopOutcome(status, t_goal, trace, counters, time.perf_counter() - wall0,
-                       truth.time_s, names, est, gplan, robot, truth, eff, nees, setup_s,
-                       loop_s)
+    return LoopOutcome(
+        status,
+        t_goal,
+        trace,
+        counters,
+        time.perf_counter() - wall0,
+        truth.time_s,
+        names,
+        est,
+        gplan,
+        robot,
+        truth,
+        eff,
+        nees,
+        setup_s,
+        loop_s,
+    )
 
 
 def _crlb_efficiency(ekf: ParameterEkf, prior, truth: TruthSimulator, trace: LoopTrace) -> float:
@@ -276,16 +310,35 @@ def _crlb_efficiency(ekf: ParameterEkf, prior, truth: TruthSimulator, trace: Loo
         return float("nan")  # no data, or the truth changed: no single bound applies
     try:
         t = np.asarray(trace.sensor_t_s)
-        bound = posterior_crlb(ekf.mode, prior, ekf.settings, np.asarray(trace.sensor_twist),
-                               np.asarray(trace.sensor_u)[1:], np.diff(t), truth.parameters)
+        bound = posterior_crlb(
+            ekf.mode,
+            prior,
+            ekf.settings,
+            np.asarray(trace.sensor_twist),
+            np.asarray(trace.sensor_u)[1:],
+            np.diff(t),
+            truth.parameters,
+        )
         return efficiency(ekf.estimate().covariance, bound, tuple(ekf.names)).total
     except Exception:
         return float("nan")
 
 
 def _early_outcome(status, trace, counters, wall0, names, ekf, gplan, robot, truth):
-    return LoopOutcome(status, None, trace, counters, time.perf_counter() - wall0, 0.0, names,
-                       ekf.estimate(), gplan, robot, truth, float("nan"))
+    return LoopOutcome(
+        status,
+        None,
+        trace,
+        counters,
+        time.perf_counter() - wall0,
+        0.0,
+        names,
+        ekf.estimate(),
+        gplan,
+        robot,
+        truth,
+        float("nan"),
+    )
 
 
 def _record(trace: LoopTrace, truth, x_meas, u, est: Estimate, idx, gamma) -> None:
@@ -293,25 +346,17 @@ def _record(trace: LoopTrace, truth, x_meas, u, est: Estimate, idx, gamma) -> No
     trace.x_true.append(truth.state.copy())
     trace.x_meas.append(np.asarray(x_meas, dtype=float).copy())
     trace.u_cmd.append(u.copy())
-    truth_named = truth.parameters.named()
-    if truth.robot.mode == "granite":
-        truth_named = truth.parameters.planar()
+    truth_named = truth.mode.named_vector(truth.parameters)
     trace.theta_true.append(truth_named[idx])
     trace.theta_est.append(est.named[idx])
     trace.theta_std.append(est.named_std[idx])
     trace.gamma.append(gamma)
 
 
-def _safe_state(mode: str, x_meas: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+def _safe_state(mode, x_meas: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     """The measurement, or (before the first valid one) the known start state."""
     x = np.asarray(x_meas, dtype=float)
     return x if np.all(np.isfinite(x)) else np.asarray(fallback, dtype=float)
-
-
-def _position3(x: np.ndarray, mode: str, z_plane_m: float) -> np.ndarray:
-    if mode == "granite":
-        return np.array([x[0], x[1], z_plane_m])
-    return np.asarray(x[:3], dtype=float)
 
 
 def _positions3(p: np.ndarray, dim: int) -> np.ndarray:

@@ -54,20 +54,27 @@ class RunResult:
             pts = gplan.sample(0.25)[1][:, :dim]  # the curved edges, finely sampled
             dense = np.column_stack([pts, np.zeros((len(pts), 3 - dim))]) if dim == 2 else pts
         k = len(tr.t_s)
-        nx = 6 if o.robot.mode == "granite" else 13
-        nu = 3 if o.robot.mode == "granite" else 6
+        nx, nu = o.robot.mode.nx, o.robot.mode.nu
         p = len(o.param_names)
 
         def arr(rows, width):
             return np.asarray(rows, dtype=float).reshape(k, width) if k else np.zeros((0, width))
 
         return RunLog(
-            mode=o.robot.mode, scenario_name=self.scenario.name, param_names=o.param_names,
-            t_s=np.asarray(tr.t_s, dtype=float), x_true=arr(tr.x_true, nx),
-            x_meas=arr(tr.x_meas, nx), u_cmd=arr(tr.u_cmd, nu),
-            theta_true=arr(tr.theta_true, p), theta_est=arr(tr.theta_est, p),
-            theta_std=arr(tr.theta_std, p), global_plan_positions=dense, global_waypoints=gp,
-            local_plans=local, local_plan_t0_s=np.asarray(tr.local_plan_t0_s, dtype=float),
+            mode=o.robot.mode.name,
+            scenario_name=self.scenario.name,
+            param_names=o.param_names,
+            t_s=np.asarray(tr.t_s, dtype=float),
+            x_true=arr(tr.x_true, nx),
+            x_meas=arr(tr.x_meas, nx),
+            u_cmd=arr(tr.u_cmd, nu),
+            theta_true=arr(tr.theta_true, p),
+            theta_est=arr(tr.theta_est, p),
+            theta_std=arr(tr.theta_std, p),
+            global_plan_positions=dense,
+            global_waypoints=gp,
+            local_plans=local,
+            local_plan_t0_s=np.asarray(tr.local_plan_t0_s, dtype=float),
             info_aware=bool(self.summary["info_aware"]),
             gamma=np.asarray(tr.gamma, dtype=float),
         )
@@ -99,10 +106,11 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
     est = outcome.estimate
     names = outcome.param_names
     values = dict(est.as_dict())
-    theta_true = dict(zip(names, map(float, tr.theta_true[-1]), strict=True)) if tr.theta_true \
-        else {}
+    theta_true = (
+        dict(zip(names, map(float, tr.theta_true[-1]), strict=True)) if tr.theta_true else {}
+    )
     u = np.asarray(tr.u_cmd, dtype=float)
-    nlin = 2 if outcome.robot.mode == "granite" else 3
+    nlin = outcome.robot.mode.n_lin
     dt = 1.0 / scenario.controller.rate_hz
     fuel = float(np.sum(np.linalg.norm(u[:, :nlin], axis=1)) * dt) if len(u) else 0.0
     nees = est_nees(outcome)
@@ -158,8 +166,12 @@ def _stats(values: list[float]) -> dict:
     if not values:
         return {"median": None, "p95": None, "max": None, "n": 0}
     a = np.asarray(values, dtype=float)
-    return {"median": float(np.median(a)), "p95": float(np.percentile(a, 95)),
-            "max": float(a.max()), "n": len(a)}  # fmt: skip
+    return {
+        "median": float(np.median(a)),
+        "p95": float(np.percentile(a, 95)),
+        "max": float(a.max()),
+        "n": len(a),
+    }
 
 
 def default_out_dir(scenario: Scenario, seed: int, nominal: bool) -> Path:

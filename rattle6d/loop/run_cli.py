@@ -87,19 +87,30 @@ def run_command(args: argparse.Namespace) -> int:
 
 def print_summary(s: dict) -> None:
     """A short table of a run's summary."""
-    rows = [("status", s["status"]), ("time to goal [s]", _fmt(s["time_to_goal_s"])),
-            ("fuel [N s]", _fmt(s["fuel_Ns"])), ("info-aware", s["info_aware"]),
-            ("min clearance [m]", _fmt(s["min_clearance_m"])),
-            ("real-time factor", f"{_fmt(s['real_time_factor'])} (loop), "
-                                 f"{_fmt(s['real_time_factor_with_setup'])} (with "
-                                 f"{_fmt(s['setup_s'])} s setup)"),
-            ("NMPC median / p95 [ms]", f"{_fmt(s['nmpc_ms']['median'])} / "
-                                       f"{_fmt(s['nmpc_ms']['p95'])}"),
-            ("local plan median [ms]", _fmt(s["local_plan_ms"]["median"])),
-            ("fallbacks", ", ".join(f"{k} {v}" for k, v in s["fallbacks"].items()))]
+    rows = [
+        ("status", s["status"]),
+        ("time to goal [s]", _fmt(s["time_to_goal_s"])),
+        ("fuel [N s]", _fmt(s["fuel_Ns"])),
+        ("info-aware", s["info_aware"]),
+        ("min clearance [m]", _fmt(s["min_clearance_m"])),
+        (
+            "real-time factor",
+            f"{_fmt(s['real_time_factor'])} (loop), "
+            f"{_fmt(s['real_time_factor_with_setup'])} (with "
+            f"{_fmt(s['setup_s'])} s setup)",
+        ),
+        ("NMPC median / p95 [ms]", f"{_fmt(s['nmpc_ms']['median'])} / {_fmt(s['nmpc_ms']['p95'])}"),
+        ("local plan median [ms]", _fmt(s["local_plan_ms"]["median"])),
+        ("fallbacks", ", ".join(f"{k} {v}" for k, v in s["fallbacks"].items())),
+    ]
     for name in s["theta_est"]:
-        rows.append((f"{name}  est / std / true", f"{_fmt(s['theta_est'][name])} / "
-                     f"{_fmt(s['theta_std'][name])} / {_fmt(s['theta_true'].get(name))}"))
+        rows.append(
+            (
+                f"{name}  est / std / true",
+                f"{_fmt(s['theta_est'][name])} / "
+                f"{_fmt(s['theta_std'][name])} / {_fmt(s['theta_true'].get(name))}",
+            )
+        )
     width = max(len(r[0]) for r in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
@@ -132,16 +143,26 @@ def compare_command(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     out = args.out or Path("runs") / f"{scenario.name}-compare"
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    jobs = [(str(args.scenario), s, nominal, str(out / f"{'nominal' if nominal else 'info'}-{s}"))
-            for s in seeds for nominal in (False, True)]
+    jobs = [
+        (str(args.scenario), s, nominal, str(out / f"{'nominal' if nominal else 'info'}-{s}"))
+        for s in seeds
+        for nominal in (False, True)
+    ]
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         summaries = list(pool.map(_one_run, jobs))
     info = [s for s, j in zip(summaries, jobs, strict=True) if not j[2]]
     nominal = [s for s, j in zip(summaries, jobs, strict=True) if j[2]]
     table = comparison_table(info, nominal)
-    write_json_atomic(out / "compare.json", {"scenario": scenario.name, "seeds": list(seeds),
-                                             "table": table, "info_aware": info,
-                                             "nominal": nominal})  # fmt: skip
+    write_json_atomic(
+        out / "compare.json",
+        {
+            "scenario": scenario.name,
+            "seeds": list(seeds),
+            "table": table,
+            "info_aware": info,
+            "nominal": nominal,
+        },
+    )
     plot_comparison(info, nominal, out / "compare.png")
     print_comparison(table)
     print(f"wrote {out}/compare.json, compare.png")
@@ -166,14 +187,20 @@ def comparison_table(info: list[dict], nominal: list[dict]) -> dict:
         var_n = mean(nominal, lambda r, n=n: r["theta_std"][n] ** 2)
         err_i = mean(info, lambda r, n=n: abs(r["theta_est"][n] - r["theta_true"][n]))
         err_n = mean(nominal, lambda r, n=n: abs(r["theta_est"][n] - r["theta_true"][n]))
-        table["parameters"][n] = {"variance_change_pct": pct(var_i, var_n),
-                                  "error_info": err_i, "error_nominal": err_n,
-                                  "error_change_pct": pct(err_i, err_n)}  # fmt: skip
+        table["parameters"][n] = {
+            "variance_change_pct": pct(var_i, var_n),
+            "error_info": err_i,
+            "error_nominal": err_n,
+            "error_change_pct": pct(err_i, err_n),
+        }
     for key in ("time_to_goal_s", "fuel_Ns"):
         a, b = mean(info, lambda r, k=key: r[k]), mean(nominal, lambda r, k=key: r[k])
         table[key] = {"info": a, "nominal": b, "change_pct": pct(a, b)}
-    table["reached"] = {"info": sum(r["reached_goal"] for r in info),
-                        "nominal": sum(r["reached_goal"] for r in nominal), "runs": len(info)}
+    table["reached"] = {
+        "info": sum(r["reached_goal"] for r in info),
+        "nominal": sum(r["reached_goal"] for r in nominal),
+        "runs": len(info),
+    }
     return table
 
 
@@ -181,12 +208,16 @@ def print_comparison(table: dict) -> None:
     """Print the comparison table."""
     print(f"{'parameter':<10} {'var change %':>13} {'err info':>11} {'err nominal':>12}")
     for n, row in table["parameters"].items():
-        print(f"{n:<10} {row['variance_change_pct']:>13.1f} {row['error_info']:>11.4g} "
-              f"{row['error_nominal']:>12.4g}")
+        print(
+            f"{n:<10} {row['variance_change_pct']:>13.1f} {row['error_info']:>11.4g} "
+            f"{row['error_nominal']:>12.4g}"
+        )
     for key in ("time_to_goal_s", "fuel_Ns"):
         r = table[key]
-        print(f"{key:<14} info {r['info']:.4g}  nominal {r['nominal']:.4g}  "
-              f"change {r['change_pct']:+.1f} %")
+        print(
+            f"{key:<14} info {r['info']:.4g}  nominal {r['nominal']:.4g}  "
+            f"change {r['change_pct']:+.1f} %"
+        )
     r = table["reached"]
     print(f"goal reached: info {r['info']}/{r['runs']}, nominal {r['nominal']}/{r['runs']}")
 
@@ -199,13 +230,15 @@ def view_command(args: argparse.Namespace) -> int:
 
     summary_path = args.run_dir / "summary.json"
     if not (args.run_dir / "log.npz").is_file():
-        raise ScenarioError(f"{args.run_dir}: no log.npz here; give a folder written by "
-                            "'rattle6d run'")
+        raise ScenarioError(
+            f"{args.run_dir}: no log.npz here; give a folder written by 'rattle6d run'"
+        )
     scenario_path = args.scenario
     if scenario_path is None:
         summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
         scenario_path = summary.get("scenario_file") or Path("scenarios") / (
-            f"{summary.get('scenario', '')}.toml")
+            f"{summary.get('scenario', '')}.toml"
+        )
     scenario = load_scenario(scenario_path)
     server = serve_replay(args.run_dir, scenario, load_robot(scenario.robot))
     print("Ctrl-C to stop")

@@ -42,16 +42,20 @@ def local_constraints(world, region, dim: int, radius_m: float) -> list:
             half = np.abs(rot) @ (np.asarray(ob.size_m) / 2)
             cons.append(BoxKeepOut(c - half[:dim] - radius_m, c + half[:dim] + radius_m))
         elif isinstance(ob, EllipsoidObstacle | BoxObstacle):
-            half = (np.asarray(ob.radii_m) if isinstance(ob, EllipsoidObstacle)
-                    else np.asarray(ob.size_m) / 2 * np.sqrt(dim))  # box inside this ellipsoid
+            half = (
+                np.asarray(ob.radii_m)
+                if isinstance(ob, EllipsoidObstacle)
+                else np.asarray(ob.size_m) / 2 * np.sqrt(dim)
+            )  # box inside this ellipsoid
             if dim == 2:
                 cons.append(EllipsoidKeepOut(c, half[:2] + radius_m, rot[:2, :2]))
             else:
                 cons.append(EllipsoidKeepOut(c, half + radius_m, rot))
         elif isinstance(ob, CylinderObstacle):
             kwargs = {} if dim == 2 else {"axis": rot[:, 2]}
-            cons.append(CylinderKeepOut(c, ob.radius_m + radius_m, ob.length_m / 2 + radius_m,
-                                        **kwargs))
+            cons.append(
+                CylinderKeepOut(c, ob.radius_m + radius_m, ob.length_m / 2 + radius_m, **kwargs)
+            )
     return cons
 
 
@@ -73,8 +77,9 @@ def inflation_radius_m(robot, dim: int) -> float:
     return float(np.min(np.minimum(-lo[:dim], hi[:dim])))
 
 
-def plan_is_free(collision_world, positions_m: np.ndarray, dim: int, z_plane_m: float,
-                 step_m: float) -> bool:
+def plan_is_free(
+    collision_world, positions_m: np.ndarray, dim: int, z_plane_m: float, step_m: float
+) -> bool:
     """Whether every planned position, and the segments between them, are collision free.
 
     Segments are sampled at ``step_m`` (the global planner's edge resolution),

@@ -26,11 +26,8 @@ import numpy as np
 import pinocchio as pin
 
 from rattle6d.exceptions import ParameterError
+from rattle6d.model.mode import NAMES_6DOF
 
-#: Names of the 6-DOF parameter set (paper's form; inertia about the CoM).
-NAMES_6DOF = ("m", "cx", "cy", "cz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
-#: Names of the 3-DOF parameter set (paper's theta = {m, cx, cy, Izz}).
-NAMES_3DOF = ("m", "cx", "cy", "Izz")
 #: Names of Pinocchio's dynamic parameters (inertia about the origin CM0).
 NAMES_PI = ("m", "mcx", "mcy", "mcz", "Ixx_O", "Ixy_O", "Iyy_O", "Ixz_O", "Iyz_O", "Izz_O")
 #: Indices of the planar subset [m, m cx, m cy, Izz_O] in the 10-vector pi.
@@ -55,10 +52,17 @@ def _sym_inertia(ixx, iyy, izz, ixy, ixz, iyz):
 
 def _pi_from_m_h_inertia_origin(m, h, inertia_origin):
     return ca.vertcat(
-        m, h[0], h[1], h[2],
-        inertia_origin[0, 0], inertia_origin[0, 1], inertia_origin[1, 1],
-        inertia_origin[0, 2], inertia_origin[1, 2], inertia_origin[2, 2],
-    )  # fmt: skip
+        m,
+        h[0],
+        h[1],
+        h[2],
+        inertia_origin[0, 0],
+        inertia_origin[0, 1],
+        inertia_origin[1, 1],
+        inertia_origin[0, 2],
+        inertia_origin[1, 2],
+        inertia_origin[2, 2],
+    )
 
 
 def named_to_pi_expr(theta):
@@ -235,9 +239,19 @@ class InertialParameters:
         alpha = np.log(u[3, 3])
         un = u / u[3, 3]
         return np.array(
-            [alpha, np.log(un[0, 0]), np.log(un[1, 1]), np.log(un[2, 2]),
-             un[0, 1], un[1, 2], un[0, 2], un[0, 3], un[1, 3], un[2, 3]]
-        )  # fmt: skip
+            [
+                alpha,
+                np.log(un[0, 0]),
+                np.log(un[1, 1]),
+                np.log(un[2, 2]),
+                un[0, 1],
+                un[1, 2],
+                un[0, 2],
+                un[0, 3],
+                un[1, 3],
+                un[2, 3],
+            ]
+        )
 
     def expressed(self, parametrisation: Parametrisation, planar: bool = False) -> np.ndarray:
         """This body as the vector a dynamics Function of that parametrisation takes."""
@@ -249,8 +263,11 @@ class InertialParameters:
             raise ParameterError(
                 f"the 3-DOF model takes parametrisation 'pi' or 'named', got {parametrisation!r}"
             )
-        return {"pi": self.dynamic_parameters, "named": self.named,
-                "log_cholesky": self.log_cholesky}[parametrisation]()  # fmt: skip
+        return {
+            "pi": self.dynamic_parameters,
+            "named": self.named,
+            "log_cholesky": self.log_cholesky,
+        }[parametrisation]()
 
     def combined(self, other: InertialParameters) -> InertialParameters:
         """The rigid composite of two bodies given in the same frame."""
@@ -259,19 +276,6 @@ class InertialParameters:
     def __repr__(self) -> str:
         d = self.as_dict()
         return "InertialParameters(" + ", ".join(f"{k}={v:.6g}" for k, v in d.items()) + ")"
-
-
-def named_indices(planar: bool, names) -> list[int]:
-    """Positions of ``names`` in the mode's full named vector (NAMES_3DOF or NAMES_6DOF)."""
-    full = NAMES_3DOF if planar else NAMES_6DOF
-    return [full.index(n) for n in names]
-
-
-def planar_to_named(theta_planar: np.ndarray, out_of_plane: InertialParameters) -> np.ndarray:
-    """Fill a 3-DOF estimate ``[m, cx, cy, Izz]`` into a 10-vector, rest from a reference."""
-    named = out_of_plane.named().copy()
-    named[[0, 1, 2, 6]] = np.asarray(theta_planar, dtype=float)
-    return named
 
 
 def pi_to_named(pi_: np.ndarray) -> np.ndarray:

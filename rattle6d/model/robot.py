@@ -9,7 +9,7 @@ free-flyer (ISS, 6-DOF) or a planar joint (granite table, 3-DOF).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import cached_property
 
 import coal
@@ -17,8 +17,9 @@ import numpy as np
 import pinocchio as pin
 
 from rattle6d.exceptions import URDFError
+from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.model.parameters import InertialParameters
-from rattle6d.model.spec import Mode, RobotSpec
+from rattle6d.model.spec import RobotSpec
 from rattle6d.model.urdf_document import compose, load_document
 
 #: Arm joints locked for grasping, with their default grasp angles [rad].
@@ -32,19 +33,15 @@ DEFAULT_GRASP_RAD: dict[str, float] = {
 }
 
 
-def root_joint(mode: Mode) -> pin.JointModel:
-    """Free-flyer root for ``"iss"``, planar root for ``"granite"``."""
-    if mode == "iss":
-        return pin.JointModelFreeFlyer()
-    if mode == "granite":
-        return pin.JointModelPlanar()
-    raise URDFError(f"unknown mode {mode!r}; allowed: 'iss' (6-DOF), 'granite' (3-DOF)")
+def root_joint(mode: ModeSpec) -> pin.JointModel:
+    """Planar root for the 3-DOF mode, free-flyer root for the 6-DOF one."""
+    return pin.JointModelPlanar() if mode_spec(mode).planar else pin.JointModelFreeFlyer()
 
 
-def rigid_body_model(mode: Mode, parameters: InertialParameters) -> pin.Model:
+def rigid_body_model(mode: ModeSpec, parameters: InertialParameters) -> pin.Model:
     """A one-body Pinocchio model (root joint at CM0) carrying ``parameters``."""
     model = pin.Model()
-    model.name = f"composite_{mode}"
+    model.name = f"composite_{mode_spec(mode).name}"
     jid = model.addJoint(0, root_joint(mode), pin.SE3.Identity(), "root_joint")
     model.appendBodyToJoint(jid, parameters.to_pin_inertia(), pin.SE3.Identity())
     model.addBodyFrame("cm0", jid, pin.SE3.Identity(), 0)
@@ -72,7 +69,7 @@ class Robot:
 
     Attributes:
         spec: What was built.
-        mode: ``"iss"`` or ``"granite"``.
+        mode: The mode (:class:`~rattle6d.model.mode.ModeSpec`).
         xml: The composed URDF (robot + attachments) as a string.
         full_model: Multibody model with the root joint, gravity off, and an
             operational frame ``cm0``.
@@ -88,8 +85,8 @@ class Robot:
 
     def __init__(self, spec: RobotSpec) -> None:
         self.spec = spec
-        self.mode: Mode = spec.mode
-        root = root_joint(spec.mode)
+        self.mode: ModeSpec = mode_spec(spec.mode)
+        root = root_joint(self.mode)
         robot_doc = load_document(spec.urdf)
         fragments = [(p, load_document(p, fragment=True)) for p in spec.attachments]
         self.xml = compose(robot_doc, fragments)
@@ -123,9 +120,7 @@ class Robot:
             self.full_model, self.full_collision, self.arm_joint_ids, self.q_grasp
         )
         self.collision_parts = tuple(
-            CollisionPart(
-                go.name, go.geometry, (base_in_cm0 * go.placement).homogeneous.copy()
-            )
+            CollisionPart(go.name, go.geometry, (base_in_cm0 * go.placement).homogeneous.copy())
             for go in rgeom.geometryObjects
         )
 
@@ -148,20 +143,18 @@ class Robot:
     @cached_property
     def collision_corners_in_body(self) -> np.ndarray:
         """Corners of every collision part's local bounding box in the body frame, (8 P, 3)."""
-        return np.vstack([
-            _local_aabb_corners(part.geometry) @ part.placement_in_body[:3, :3].T
-            + part.placement_in_body[:3, 3]
-            for part in self.collision_parts
-        ])  # fmt: skip
+        return np.vstack(
+            [
+                _local_aabb_corners(part.geometry) @ part.placement_in_body[:3, :3].T
+                + part.placement_in_body[:3, 3]
+                for part in self.collision_parts
+            ]
+        )
 
     @cached_property
     def bounding_radius_m(self) -> float:
         """Radius of the smallest CM0-centred sphere holding every collision part."""
         return float(np.linalg.norm(self.collision_corners_in_body, axis=1).max())
-
-    def with_payload(self, payload_index: int | None) -> Robot:
-        """The same robot with another of its attachments as payload (or none)."""
-        return Robot(replace(self.spec, payload=payload_index))
 
     # ------------------------------------------------------------------------------
     @staticmethod

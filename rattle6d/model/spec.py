@@ -4,12 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+
+from rattle6d.model.mode import ISS, ModeSpec, mode_spec
 
 #: Folder of the shipped URDF files (top-level ``urdf/`` of the checkout).
 URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
-
-Mode = Literal["granite", "iss"]
 
 
 @dataclass(frozen=True)
@@ -23,7 +22,7 @@ class RobotSpec:
         payload: Index into ``attachments`` of the payload (``None``: no payload).
             Everything but the payload belongs to the robot proper, whose centre
             of mass at the grasp configuration defines the body frame CM0.
-        mode: ``"iss"`` (free-flyer root, 6-DOF) or ``"granite"`` (planar root, 3-DOF).
+        mode: ISS (free-flyer root, 6-DOF) or granite (planar root, 3-DOF).
         arm_configuration_rad: Grasp configuration of the arm joints by joint name;
             joints not named keep the default grasp pose of the URDF.
     """
@@ -31,9 +30,19 @@ class RobotSpec:
     urdf: Path = URDF_DIR / "astrobee.urdf"
     attachments: tuple[Path, ...] = ()
     payload: int | None = None
-    mode: Mode = "iss"
+    mode: ModeSpec = ISS
     arm_configuration_rad: dict[str, float] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mode", mode_spec(self.mode))
+
     def __hash__(self) -> int:
-        return hash((self.urdf, self.attachments, self.payload, self.mode,
-                     tuple(sorted(self.arm_configuration_rad.items()))))
+        return hash(
+            (
+                self.urdf,
+                self.attachments,
+                self.payload,
+                self.mode,
+                tuple(sorted(self.arm_configuration_rad.items())),
+            )
+        )

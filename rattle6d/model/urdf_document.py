@@ -33,9 +33,7 @@ def load_document(path: Path, fragment: bool = False) -> yourdfpy.URDF:
     except ElementTree.ParseError as err:
         raise URDFError(f"{path}: malformed XML ({err})") from None
     try:
-        doc = yourdfpy.URDF.load(
-            str(path), build_scene_graph=not fragment, load_meshes=False
-        )
+        doc = yourdfpy.URDF.load(str(path), build_scene_graph=not fragment, load_meshes=False)
     except Exception as err:  # yourdfpy raises assorted types on bad content
         raise URDFError(f"{path}: invalid URDF ({type(err).__name__}: {err})") from None
     if not doc.robot.links:

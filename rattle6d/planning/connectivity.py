@@ -21,9 +21,14 @@ import numpy as np
 from rattle6d.collision.world import CollisionWorld
 
 
-def provably_disconnected(world: CollisionWorld, start_m: Sequence[float],
-                          goal_m: Sequence[float], dim: int, cell_m: float,
-                          max_cells: int = 200_000) -> bool:
+def provably_disconnected(
+    world: CollisionWorld,
+    start_m: Sequence[float],
+    goal_m: Sequence[float],
+    dim: int,
+    cell_m: float,
+    max_cells: int = 200_000,
+) -> bool:
     """Whether the free space provably holds no path from ``start_m`` to ``goal_m``.
 
     Args:
@@ -46,8 +51,9 @@ def provably_disconnected(world: CollisionWorld, start_m: Sequence[float],
     z0 = float(start_m[2]) if dim == 2 else 0.0
 
     def index(p: Sequence[float]) -> tuple[int, ...]:
-        return tuple(min(n - 1, max(0, int((float(p[i]) - lo[i]) / cell)))
-                     for i, n in enumerate(shape))
+        return tuple(
+            min(n - 1, max(0, int((float(p[i]) - lo[i]) / cell))) for i, n in enumerate(shape)
+        )
 
     passable: dict[tuple[int, ...], bool] = {}
 

@@ -199,14 +199,18 @@ class CovarianceGamma:
         return 0.0 if ratio >= 1.0 else self.gamma0 * (1.0 - ratio**2)
 
 
-def build_gamma_schedule(kind: str, gamma0: float, horizon_s: float | None = None,
-                         time_constant_fraction: float = 0.1,
-                         target_std: tuple[float, ...] | None = None) -> GammaSchedule:
+def build_gamma_schedule(
+    kind: str,
+    gamma0: float,
+    horizon_s: float | None = None,
+    time_constant_fraction: float = 0.1,
+    target_std: tuple[float, ...] | None = None,
+) -> GammaSchedule:
     """Make a schedule by name (``constant``, ``step``, ``exponential``, ``covariance``).
 
     Raises:
         ParameterError: Unknown kind or a missing/invalid argument for it.
-    """  # fmt: skip
+    """
     if kind == "constant":
         return ConstantGamma(gamma0)
     if kind in ("step", "exponential"):
@@ -222,8 +226,9 @@ def build_gamma_schedule(kind: str, gamma0: float, horizon_s: float | None = Non
     raise ParameterError(f"unknown gamma schedule {kind!r}; allowed: {', '.join(GAMMA_KINDS)}")
 
 
-def schedule_from_scenario(settings, horizon_s: float,
-                           target_std: tuple[float, ...] | None = None) -> GammaSchedule:
+def schedule_from_scenario(
+    settings, horizon_s: float, target_std: tuple[float, ...] | None = None
+) -> GammaSchedule:
     """Schedule from the scenario's ``[local_planner.gamma]`` section.
 
     Args:
@@ -231,18 +236,20 @@ def schedule_from_scenario(settings, horizon_s: float,
             time_constant_fraction, cutoff, rate, off_ratio).
         horizon_s: Duration of the global plan [s].
         target_std: ``covariance``: the precision floor per estimated parameter.
-    """  # fmt: skip
+    """
     kind = settings.kind
     if kind == "constant":
         return ConstantGamma(settings.gamma0)
     if kind == "step":
         return StepGamma(settings.gamma0, horizon_s, tuple(settings.levels))
     if kind == "exponential":
-        return ExponentialGamma(settings.gamma0, horizon_s, settings.time_constant_fraction,
-                                settings.cutoff)  # fmt: skip
+        return ExponentialGamma(
+            settings.gamma0, horizon_s, settings.time_constant_fraction, settings.cutoff
+        )
     if kind == "covariance":
         if target_std is None:
             raise ParameterError("gamma schedule 'covariance' needs target_std")
-        return CovarianceGamma(settings.gamma0, tuple(target_std), "authors", settings.rate,
-                               settings.off_ratio)  # fmt: skip
+        return CovarianceGamma(
+            settings.gamma0, tuple(target_std), "authors", settings.rate, settings.off_ratio
+        )
     raise ParameterError(f"unknown gamma schedule {kind!r}; allowed: {', '.join(GAMMA_KINDS)}")

@@ -125,8 +125,10 @@ class GlobalPlan:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary with the waypoints (and the edges)."""
+
         def finite(x):
-            return (None if x is None or not math.isfinite(x) else float(x))
+            return None if x is None or not math.isfinite(x) else float(x)
+
         return {
             "solved": self.solved,
             "status": self.status.value,

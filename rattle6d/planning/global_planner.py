@@ -21,9 +21,13 @@ def scenario_parts(scenario: Scenario) -> tuple[CollisionPartLike, ...]:
     return tuple(load_robot(scenario.robot).collision_parts)
 
 
-def build_global_planner(scenario: Scenario, parts: Sequence[CollisionPartLike] | None = None,
-                         *, mass_kg: float | None = None,
-                         extra_obstacles: Sequence[Obstacle] = ()) -> KinoPlanner:
+def build_global_planner(
+    scenario: Scenario,
+    parts: Sequence[CollisionPartLike] | None = None,
+    *,
+    mass_kg: float | None = None,
+    extra_obstacles: Sequence[Obstacle] = (),
+) -> KinoPlanner:
     """Kinodynamic planner for a scenario.
 
     Args:
@@ -49,29 +53,48 @@ def build_global_planner(scenario: Scenario, parts: Sequence[CollisionPartLike] 
         from dataclasses import replace
 
         world = replace(world, obstacles=world.obstacles + tuple(extra_obstacles))
-    return KinoPlanner(world, parts, scenario.mode, scenario.limits, scenario.planner, mass_kg,
-                       rotation_from_quat_xyzw(scenario.start.attitude_quat_xyzw),
-                       z_plane_m=scenario.start.position_m[2])
+    return KinoPlanner(
+        world,
+        parts,
+        scenario.mode,
+        scenario.limits,
+        scenario.planner,
+        mass_kg,
+        rotation_from_quat_xyzw(scenario.start.attitude_quat_xyzw),
+        z_plane_m=scenario.start.position_m[2],
+    )
 
 
-def scenario_collision_world(scenario: Scenario,
-                             parts: Sequence[CollisionPartLike] | None = None, *,
-                             margin_m: float | None = None) -> CollisionWorld:
+def scenario_collision_world(
+    scenario: Scenario,
+    parts: Sequence[CollisionPartLike] | None = None,
+    *,
+    margin_m: float | None = None,
+) -> CollisionWorld:
     """The scenario's collision world (robot volume held at the start attitude).
 
     Its :meth:`~rattle6d.collision.world.CollisionWorld.clearance` with a rotation
     gives the signed distance of the exact robot parts at any pose (local planner).
     """
     return build_collision_world(
-        scenario.world, scenario_parts(scenario) if parts is None else parts, scenario.mode,
-        scenario.planner, margin_m=margin_m,
+        scenario.world,
+        scenario_parts(scenario) if parts is None else parts,
+        scenario.mode,
+        scenario.planner,
+        margin_m=margin_m,
         rotation_world_body=rotation_from_quat_xyzw(scenario.start.attitude_quat_xyzw),
-        z_plane_m=scenario.start.position_m[2])
+        z_plane_m=scenario.start.position_m[2],
+    )
 
 
-def plan_scenario(scenario: Scenario, *, seed: int | None = None, planner: str | None = None,
-                  time_limit_s: float | None = None,
-                  parts: Sequence[CollisionPartLike] | None = None) -> GlobalPlan:
+def plan_scenario(
+    scenario: Scenario,
+    *,
+    seed: int | None = None,
+    planner: str | None = None,
+    time_limit_s: float | None = None,
+    parts: Sequence[CollisionPartLike] | None = None,
+) -> GlobalPlan:
     """Plan a scenario from its start state to its goal region.
 
     Args:
@@ -85,13 +108,27 @@ def plan_scenario(scenario: Scenario, *, seed: int | None = None, planner: str |
         The plan (its ``status`` says whether it was solved).
     """
     kp = build_global_planner(scenario, parts)
-    return kp.solve(scenario.start.position_m, scenario.start.velocity_mps, scenario.goal,
-                    seed=seed, planner=planner, time_limit_s=time_limit_s)
+    return kp.solve(
+        scenario.start.position_m,
+        scenario.start.velocity_mps,
+        scenario.goal,
+        seed=seed,
+        planner=planner,
+        time_limit_s=time_limit_s,
+    )
 
 
-def replan(planner: KinoPlanner, position_m: Sequence[float], velocity_mps: Sequence[float],
-           goal: Goal, *, new_obstacles: Sequence[Obstacle] = (), mass_kg: float | None = None,
-           seed: int | None = None, time_limit_s: float | None = None) -> GlobalPlan:
+def replan(
+    planner: KinoPlanner,
+    position_m: Sequence[float],
+    velocity_mps: Sequence[float],
+    goal: Goal,
+    *,
+    new_obstacles: Sequence[Obstacle] = (),
+    mass_kg: float | None = None,
+    seed: int | None = None,
+    time_limit_s: float | None = None,
+) -> GlobalPlan:
     """Replan from the current state in an updated world and with a new mass estimate.
 
     Args:

@@ -84,16 +84,17 @@ def ldl_expr(m, pivot_floor=PIVOT_FLOOR):
     d = [None] * n
     for j in range(n):
         dj = m[j, j] - sum(lower[j][k] ** 2 * d[k] for k in range(j))
-        col = [m[i, j] - sum(lower[i][k] * lower[j][k] * d[k] for k in range(j))
-               for i in range(j + 1, n)]  # fmt: skip
+        col = [
+            m[i, j] - sum(lower[i][k] * lower[j][k] * d[k] for k in range(j))
+            for i in range(j + 1, n)
+        ]
         theta2 = sum(c**2 for c in col) if col else 0
         d[j] = _soft_clip(dj, floor[j] + theta2 / (4 * beta2), floor[j])
         for i, c in zip(range(j + 1, n), col, strict=True):
             lower[i][j] = c / d[j]
     rows = []
     for i in range(n):
-        rows.append(ca.horzcat(*[lower[i][j] if j < i else (1 if j == i else 0)
-                                 for j in range(n)]))  # fmt: skip
+        rows.append(ca.horzcat(*[lower[i][j] if j < i else (1 if j == i else 0) for j in range(n)]))
     return ca.vertcat(*rows), ca.vertcat(*d)
 
 
@@ -211,5 +212,10 @@ def build_criterion_function(n: int, criterion: Criterion = "A") -> ca.Function:
     floor = ca.SX.sym("floor", n)
     phi = criterion_expr(m, w, criterion, floor)
     grad = ca.reshape(ca.jacobian(phi, ca.vec(m)), n, n)
-    return ca.Function(f"criterion_{criterion}", [m, w, floor], [phi, 0.5 * (grad + grad.T)],
-                       ["M", "w", "floor"], ["phi", "dphi_dM"])  # fmt: skip
+    return ca.Function(
+        f"criterion_{criterion}",
+        [m, w, floor],
+        [phi, 0.5 * (grad + grad.T)],
+        ["M", "w", "floor"],
+        ["phi", "dphi_dM"],
+    )

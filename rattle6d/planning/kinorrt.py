@@ -48,6 +48,7 @@ from rattle6d.collision.edge import (
 from rattle6d.collision.robot_volume import CollisionPartLike, robot_volume
 from rattle6d.collision.world import CollisionWorld, position_is_free_exact
 from rattle6d.exceptions import PlanningError
+from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.planning.connectivity import provably_disconnected
 from rattle6d.planning.global_plan import GlobalPlan, PlanStatus, propagate, resample
 from rattle6d.scenario.scenario import Goal
@@ -81,8 +82,9 @@ class TranslationalBounds:
         return self.force_bound_N / self.mass_kg
 
 
-def translational_bounds(limits: Limits, dim: int, mass_kg: float,
-                         force_fraction: float = 1.0) -> TranslationalBounds:
+def translational_bounds(
+    limits: Limits, dim: int, mass_kg: float, force_fraction: float = 1.0
+) -> TranslationalBounds:
     """Attitude-independent world-axis force bound (see the module docstring).
 
     Args:
@@ -108,7 +110,7 @@ class KinoPlanner:
     Args:
         world: Scenario world.
         parts: Robot collision parts (body frame, CM0).
-        mode: ``granite`` or ``iss``.
+        mode: The mode (translational dimension 2 or 3).
         limits: Actuator limits.
         settings: Planner settings.
         mass_kg: Mass estimate [kg].
@@ -116,47 +118,71 @@ class KinoPlanner:
         z_plane_m: Height of CM0 in granite mode [m].
     """
 
-    def __init__(self, world: World, parts: Sequence[CollisionPartLike], mode: str,
-                 limits: Limits, settings: PlannerSettings, mass_kg: float,
-                 rotation_world_body: np.ndarray | None = None, z_plane_m: float = 0.0) -> None:
-        self.mode = mode
-        self.dim = 2 if mode == "granite" else 3
+    def __init__(
+        self,
+        world: World,
+        parts: Sequence[CollisionPartLike],
+        mode: ModeSpec | str,
+        limits: Limits,
+        settings: PlannerSettings,
+        mass_kg: float,
+        rotation_world_body: np.ndarray | None = None,
+        z_plane_m: float = 0.0,
+    ) -> None:
+        self.mode = mode = mode_spec(mode)
+        self.dim = mode.n_lin
         self.parts = tuple(parts)
         self.limits = limits
         self.settings = settings
-        self.rotation_world_body = None if rotation_world_body is None else \
-            np.asarray(rotation_world_body, dtype=float)
+        self.rotation_world_body = (
+            None if rotation_world_body is None else np.asarray(rotation_world_body, dtype=float)
+        )
         self.z_plane_m = float(z_plane_m)
         self.bounds = translational_bounds(limits, self.dim, mass_kg, settings.force_fraction)
         self.region = center_region(world, settings, mode, self.z_plane_m)
 
         def volume(margin: float):
-            return robot_volume(self.parts, mode, settings.attitude_policy, margin,  # type: ignore[arg-type]
-                                self.rotation_world_body)
+            return robot_volume(
+                self.parts,
+                mode,
+                settings.attitude_policy,
+                margin,  # type: ignore[arg-type]
+                self.rotation_world_body,
+            )
 
         #: World of the planner: the robot volume grown by the inflation margin.
-        self.collision = CollisionWorld(world, volume(settings.inflation_margin_m), self.region,
-                                        self.parts)
+        self.collision = CollisionWorld(
+            world, volume(settings.inflation_margin_m), self.region, self.parts
+        )
         self.step_m = max_step_m(self.collision.volume, settings.edge_resolution_m)
         #: Bound on the acceleration norm [m/s^2].
         self.accel_norm_mps2 = self.bounds.accel_bound_mps2 * math.sqrt(self.dim)
-        self.step_s = check_period_s(self.step_m, self.bounds.max_speed_mps,
-                                     self.accel_norm_mps2)
+        self.step_s = check_period_s(self.step_m, self.bounds.max_speed_mps, self.accel_norm_mps2)
         #: Bare robot volume (clearance reports).
         self.bare = self.collision.with_volume(volume(0.0))
 
     # -- setup -------------------------------------------------------------------------
-    def with_changes(self, *, extra_obstacles: Sequence[Obstacle] = (),
-                     mass_kg: float | None = None,
-                     settings: PlannerSettings | None = None) -> KinoPlanner:
+    def with_changes(
+        self,
+        *,
+        extra_obstacles: Sequence[Obstacle] = (),
+        mass_kg: float | None = None,
+        settings: PlannerSettings | None = None,
+    ) -> KinoPlanner:
         """A planner for an updated world (new obstacles), mass estimate or settings."""
         world = self.collision.world
         if extra_obstacles:
             world = replace(world, obstacles=world.obstacles + tuple(extra_obstacles))
-        return KinoPlanner(world, self.parts, self.mode, self.limits,
-                           settings or self.settings,
-                           self.bounds.mass_kg if mass_kg is None else mass_kg,
-                           self.rotation_world_body, self.z_plane_m)
+        return KinoPlanner(
+            world,
+            self.parts,
+            self.mode,
+            self.limits,
+            settings or self.settings,
+            self.bounds.mass_kg if mass_kg is None else mass_kg,
+            self.rotation_world_body,
+            self.z_plane_m,
+        )
 
     def state_error(self, position_m: Sequence[float], velocity_mps: Sequence[float]) -> str | None:
         """Why a state is not valid for this planner, or ``None``."""
@@ -169,17 +195,26 @@ class KinoPlanner:
         d = self.collision.distance_m(*p)
         margin = sweep_margin_m(speed, self.accel_norm_mps2, self.step_s)
         if d <= margin:
-            return (f"the robot volume (with its {self.settings.inflation_margin_m:g} m margin) "
-                    f"is not free there (signed distance {d:.3f} m, needs > {margin:.3f} m)")
+            return (
+                f"the robot volume (with its {self.settings.inflation_margin_m:g} m margin) "
+                f"is not free there (signed distance {d:.3f} m, needs > {margin:.3f} m)"
+            )
         return None
 
     def _xyz(self, p: Sequence[float]) -> tuple[float, float, float]:
         return (float(p[0]), float(p[1]), self.z_plane_m if self.dim == 2 else float(p[2]))
 
     # -- solve -------------------------------------------------------------------------
-    def solve(self, start_position_m: Sequence[float], start_velocity_mps: Sequence[float],
-              goal: Goal, *, seed: int | None = None, planner: str | None = None,
-              time_limit_s: float | None = None) -> GlobalPlan:
+    def solve(
+        self,
+        start_position_m: Sequence[float],
+        start_velocity_mps: Sequence[float],
+        goal: Goal,
+        *,
+        seed: int | None = None,
+        planner: str | None = None,
+        time_limit_s: float | None = None,
+    ) -> GlobalPlan:
         """Plan from a state to a goal region.
 
         Args:
@@ -203,43 +238,71 @@ class KinoPlanner:
             raise PlanningError(f"seed must be >= 1 (OMPL ignores 0), got {seed}")
         d = self.dim
         b = self.bounds
-        base = dict(planner=name, seed=seed, mass_kg=b.mass_kg, force_bound_N=b.force_bound_N,
-                    waypoint_period_s=s.waypoint_period_s)
+        base = dict(
+            planner=name,
+            seed=seed,
+            mass_kg=b.mass_kg,
+            force_bound_N=b.force_bound_N,
+            waypoint_period_s=s.waypoint_period_s,
+        )
         p0 = [float(x) for x in start_position_m[:d]]
         v0 = [float(x) for x in start_velocity_mps[:d]]
         g0 = [float(x) for x in goal.position_m[:d]]
         why = self.state_error([*p0, self.z_plane_m], v0)
         if why is not None:
-            return GlobalPlan(PlanStatus.INVALID_START, f"start state refused: {why}",
-                              solve_time_s=0.0, **base)
+            return GlobalPlan(
+                PlanStatus.INVALID_START, f"start state refused: {why}", solve_time_s=0.0, **base
+            )
         why = self.state_error([*g0, self.z_plane_m], [0.0] * d)
         if why is not None:
-            return GlobalPlan(PlanStatus.INVALID_GOAL, f"goal refused: {why}", solve_time_s=0.0,
-                              **base)
+            return GlobalPlan(
+                PlanStatus.INVALID_GOAL, f"goal refused: {why}", solve_time_s=0.0, **base
+            )
 
         ss, _space, counters = self._setup(p0, v0, g0, goal, name, seed)
         t0 = time.perf_counter()
         ss.solve(limit)
         solve_time = time.perf_counter() - t0
-        extras = {"validity_checks": counters[0],
-                  "distance_queries": self.collision.distance_queries,
-                  "step_s": self.step_s, "step_m": self.step_m}
+        extras = {
+            "validity_checks": counters[0],
+            "distance_queries": self.collision.distance_queries,
+            "step_s": self.step_s,
+            "step_m": self.step_m,
+        }
         if not ss.haveExactSolutionPath():
-            if provably_disconnected(self.collision, [*p0, self.z_plane_m],
-                                     [*g0, self.z_plane_m], d, cell_m=0.05 if d == 2 else 0.1):
+            if provably_disconnected(
+                self.collision,
+                [*p0, self.z_plane_m],
+                [*g0, self.z_plane_m],
+                d,
+                cell_m=0.05 if d == 2 else 0.1,
+            ):
                 msg = "no path: the start is cut off from the goal (no free corridor joins them)"
             else:
                 msg = f"no path found within the time limit of {limit:g} s"
-            return GlobalPlan(PlanStatus.TIMEOUT, msg, solve_time_s=solve_time, extras=extras,
-                              **base)
+            return GlobalPlan(
+                PlanStatus.TIMEOUT, msg, solve_time_s=solve_time, extras=extras, **base
+            )
         path = ss.getSolutionPath()
         w = s.velocity_weight_s
-        states = np.array([[st[i] for i in range(d)] + [st[d + i] / w for i in range(d)]
-                           for st in path.getStates()])
+        states = np.array(
+            [
+                [st[i] for i in range(d)] + [st[d + i] / w for i in range(d)]
+                for st in path.getStates()
+            ]
+        )
         controls = np.array([[c[i] for i in range(d)] for c in path.getControls()])
         durations = np.asarray(path.getControlDurations(), dtype=float)
-        plan = GlobalPlan(PlanStatus.SOLVED, "solved", solve_time_s=solve_time, states=states,
-                          controls_N=controls, durations_s=durations, extras=extras, **base)
+        plan = GlobalPlan(
+            PlanStatus.SOLVED,
+            "solved",
+            solve_time_s=solve_time,
+            states=states,
+            controls_N=controls,
+            durations_s=durations,
+            extras=extras,
+            **base,
+        )
         return self._finish(plan, goal)
 
     def _setup(self, p0, v0, g0, goal: Goal, name: str, seed: int):
@@ -247,7 +310,7 @@ class KinoPlanner:
         w = s.velocity_weight_s
         iw = 1.0 / w
         inv_m = 1.0 / b.mass_kg
-        vmax2 = b.max_speed_mps ** 2
+        vmax2 = b.max_speed_mps**2
         world = self.collision
         world.clear_cache()
         world.distance_queries = 0
@@ -256,7 +319,7 @@ class KinoPlanner:
         is_free = world.is_free
         # Sweep margin r(v) = h/2 (v + a h) = c0 + c1 v (rattle6d.collision.edge).
         c1 = 0.5 * self.step_s
-        c0 = 0.5 * self.accel_norm_mps2 * self.step_s ** 2
+        c0 = 0.5 * self.accel_norm_mps2 * self.step_s**2
 
         level = ou.getLogLevel()
         ou.setLogLevel(ou.LogLevel.LOG_NONE)
@@ -278,6 +341,7 @@ class KinoPlanner:
         ss = oc.SimpleSetup(cspace)
 
         if d == 2:
+
             def valid(st) -> bool:
                 counters[0] += 1
                 vx = st[2] * iw
@@ -298,6 +362,7 @@ class KinoPlanner:
                 r[2] = (vx + ax * t) * w
                 r[3] = (vy + ay * t) * w
         else:
+
             def valid(st) -> bool:
                 counters[0] += 1
                 vx = st[3] * iw
@@ -341,7 +406,8 @@ class KinoPlanner:
         if name != "rrt":
             cells = [0.05 if d == 2 else 0.1] * d
             space.registerDefaultProjection(
-                ob.RealVectorOrthogonalProjectionEvaluator(space, cells, list(range(d))))
+                ob.RealVectorOrthogonalProjectionEvaluator(space, cells, list(range(d)))
+            )
         ss.setPlanner(_PLANNERS[name](si))
         # Keep Python objects alive as long as the setup.
         ss._rattle_refs = (valid, prop, goal_region, start, space, cspace)  # type: ignore[attr-defined]
@@ -367,20 +433,30 @@ class KinoPlanner:
                 return fail(f"node {k}: speed beyond the limit")
         times = plan.node_times_s
         for k in range(len(durations)):
+
             def at(t: float, k: int = k) -> tuple[tuple[float, float, float], float]:
                 x = propagate(states[k], controls[k], b.mass_kg, t)
                 return self._xyz(x[:d]), float(np.linalg.norm(x[d:]))
-            if not is_motion_free(self.collision, at, float(durations[k]), self.step_s * (1 + 1e-9),
-                                  self.accel_norm_mps2):
+
+            if not is_motion_free(
+                self.collision,
+                at,
+                float(durations[k]),
+                self.step_s * (1 + 1e-9),
+                self.accel_norm_mps2,
+            ):
                 return fail(f"edge {k} (t = {times[k]:.1f} s) is not collision-free")
         goal_err = float(np.linalg.norm(states[-1][:d] - np.asarray(goal.position_m[:d])))
-        if goal_err >= goal.tolerance_m or \
-                np.linalg.norm(states[-1][d:]) >= self.settings.goal_velocity_tolerance_mps:
+        if (
+            goal_err >= goal.tolerance_m
+            or np.linalg.norm(states[-1][d:]) >= self.settings.goal_velocity_tolerance_mps
+        ):
             return fail("the last state is not in the goal region")
         wp_times, wps = resample(plan, self.settings.waypoint_period_s)
         for t, st in zip(wp_times, wps, strict=True):
-            if np.linalg.norm(st[d:]) > b.max_speed_mps + 1e-9 or \
-                    not position_is_free_exact(self.collision, self._xyz(st[:d])):
+            if np.linalg.norm(st[d:]) > b.max_speed_mps + 1e-9 or not position_is_free_exact(
+                self.collision, self._xyz(st[:d])
+            ):
                 return fail(f"waypoint at t = {t:.1f} s is not valid")
         # Dense samples (one per step_m of travel) for length and clearance.
         n = max(2, math.ceil(plan.duration_s / self.step_s) + 1)
@@ -388,15 +464,27 @@ class KinoPlanner:
         pts = np.array([plan.state_at(t)[:d] for t in ts])
         length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
         clearance = min(self.bare.distance_m(*self._xyz(p)) for p in pts)
-        return replace(plan, waypoint_times_s=wp_times, waypoints=wps, path_length_m=length,
-                       min_clearance_m=float(clearance))
+        return replace(
+            plan,
+            waypoint_times_s=wp_times,
+            waypoints=wps,
+            path_length_m=length,
+            min_clearance_m=float(clearance),
+        )
 
 
 class _GoalRegion(ob.GoalSampleableRegion):
     """Goal: ``|p - g| < tol`` and ``|v| < tol_v`` (distance scaled to position units)."""
 
-    def __init__(self, si, dim: int, goal_m: Sequence[float], tol_m: float, tol_v_mps: float,
-                 velocity_weight_s: float) -> None:
+    def __init__(
+        self,
+        si,
+        dim: int,
+        goal_m: Sequence[float],
+        tol_m: float,
+        tol_v_mps: float,
+        velocity_weight_s: float,
+    ) -> None:
         super().__init__(si)
         self.dim = dim
         self.g = list(goal_m)

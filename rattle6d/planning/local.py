@@ -98,35 +98,45 @@ class LocalPlanner:
         parameter_names: Names of ``eta`` (for the default std floors).
     """
 
-    def __init__(self, config: LocalPlannerConfig, constraints=(),
-                 parameter_map: ca.Function | None = None,
-                 parameter_names: tuple[str, ...] | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        config: LocalPlannerConfig,
+        constraints=(),
+        parameter_map: ca.Function | None = None,
+        parameter_names: tuple[str, ...] | None = None,
+    ) -> None:
         self.config = config
         self.constraints = tuple(constraints)
         self.dynamics = FreeFlyerDynamics(config.mode, "named")
-        lin, ang = config.measurement_std
-        nlin = 2 if config.mode == "granite" else 3
-        std = np.r_[[lin] * nlin, [ang] * (1 if config.mode == "granite" else 3)]
+        std = config.mode.axis_values(*config.measurement_std)
         self.formulation = config.resolved_formulation
         n_eta = self.dynamics.ntheta if parameter_map is None else parameter_map.size1_in(0)
-        self.model = InformationModel(self.dynamics, std, parameter_map, config.sensitivity,
-                                      config.resolved_directions(n_eta))  # fmt: skip
+        self.model = InformationModel(
+            self.dynamics, std, parameter_map, config.sensitivity, config.resolved_directions(n_eta)
+        )
         self.parameter_map = parameter_map
         self.neta = self.model.neta
         named_floor = parameter_map is None or config.std_floor is not None
-        self.std_floor = (config.default_std_floor(parameter_names) if named_floor
-                          else np.full(self.neta, 1e-3))  # fmt: skip
-        self.relative_weights = (np.ones(self.neta) if config.relative_weights is None
-                                 else np.asarray(config.relative_weights, float))  # fmt: skip
+        self.std_floor = (
+            config.default_std_floor(parameter_names) if named_floor else np.full(self.neta, 1e-3)
+        )
+        self.relative_weights = (
+            np.ones(self.neta)
+            if config.relative_weights is None
+            else np.asarray(config.relative_weights, float)
+        )
         if self.std_floor.shape != (self.neta,) or self.relative_weights.shape != (self.neta,):
             raise ValueError(f"std_floor and relative_weights need {self.neta} entries")
         self.nlp: BuiltNlp = build_nlp(self.model, config, self.formulation, self.constraints)
-        self.nlp_warm: BuiltNlp = build_nlp(self.model, config, self.formulation,
-                                            self.constraints, warm=True)  # fmt: skip
+        self.nlp_warm: BuiltNlp = build_nlp(
+            self.model, config, self.formulation, self.constraints, warm=True
+        )
         # gamma = 0 solves (presolve, fallback, non-informative plans) skip the
         # information states entirely: same problem, far smaller stages.
-        self.nlp_tracking = {warm: build_nlp(self.model, config, "tracking", self.constraints,
-                                             warm=warm) for warm in (False, True)}  # fmt: skip
+        self.nlp_tracking = {
+            warm: build_nlp(self.model, config, "tracking", self.constraints, warm=warm)
+            for warm in (False, True)
+        }
         self.criterion_fn = build_criterion_function(self.neta, config.criterion)
         self.u_max = np.r_[config.force_bounds(), config.torque_bounds()]
         self._previous: LocalPlan | None = None
@@ -134,8 +144,9 @@ class LocalPlanner:
         self._nlp_cold_capped: BuiltNlp | None = None
         x_sym, u_sym = ca.MX.sym("x", self.model.nx), ca.MX.sym("u", self.model.nu)
         e_sym = ca.MX.sym("eta", self.neta)
-        step = ca.Function("step_dt", [x_sym, u_sym, e_sym],
-                           [self.model.step(x_sym, u_sym, e_sym, config.dt_s)])  # fmt: skip
+        step = ca.Function(
+            "step_dt", [x_sym, u_sym, e_sym], [self.model.step(x_sym, u_sym, e_sym, config.dt_s)]
+        )
         self._rollout_fn = step.mapaccum("rollout", config.horizon_steps, [0], [0])
         n, dt = config.horizon_steps, config.dt_s
         self._pd_cold_fn = pd_rollout_function(self.model, self.u_max, dt, n, 0.8 * n * dt)
@@ -155,8 +166,16 @@ class LocalPlanner:
         std = np.sqrt(np.diag(np.linalg.inv(prior_information)))
         return self.relative_weights / np.maximum(std, self.std_floor) ** 2
 
-    def plan(self, x_start, waypoint, parameters, prior_information, gamma: float,
-             weights=None, warm_start: bool = True) -> LocalPlan:
+    def plan(
+        self,
+        x_start,
+        waypoint,
+        parameters,
+        prior_information,
+        gamma: float,
+        weights=None,
+        warm_start: bool = True,
+    ) -> LocalPlan:
         """Plan from ``x_start`` to the waypoint state; never raises.
 
         Args:
@@ -176,13 +195,19 @@ class LocalPlanner:
         try:
             data = self._check(x_start, waypoint, parameters, prior_information, gamma, weights)
         except _InvalidInput as err:
-            return self._fallback(np.asarray(x_start, float), "invalid_input", str(err), t0,
-                                  float(gamma) if np.isfinite(gamma) else 0.0)  # fmt: skip
+            return self._fallback(
+                np.asarray(x_start, float),
+                "invalid_input",
+                str(err),
+                t0,
+                float(gamma) if np.isfinite(gamma) else 0.0,
+            )
         try:
             return self._plan_checked(data, warm_start, t0)
         except Exception as err:  # never into the loop
-            return self._fallback(data["x_start"], "error", f"{type(err).__name__}: {err}", t0,
-                                  data["gamma"])  # fmt: skip
+            return self._fallback(
+                data["x_start"], "error", f"{type(err).__name__}: {err}", t0, data["gamma"]
+            )
 
     # ---- internals --------------------------------------------------------------------
     def _check(self, x_start, waypoint, parameters, prior_information, gamma, weights) -> dict:
@@ -209,7 +234,7 @@ class LocalPlanner:
             raise _InvalidInput("prior_information is not positive definite") from None
         if not (np.isfinite(gamma) and gamma >= 0):
             raise _InvalidInput(f"gamma must be finite and >= 0; got {gamma}")
-        if self.config.mode == "iss":
+        if not self.config.mode.planar:
             waypoint = waypoint.copy()
             waypoint[3:7] /= np.linalg.norm(waypoint[3:7])
             if waypoint[3:7] @ x_start[3:7] < 0:  # same hemisphere as the start
@@ -220,8 +245,16 @@ class LocalPlanner:
         std = np.sqrt(np.diag(np.linalg.inv(prior)))
         scale = np.maximum(std, self.std_floor)
         self._last_eta = eta
-        return {"x_start": x_start, "waypoint": waypoint, "eta": eta, "named": named,
-                "prior": prior, "gamma": float(gamma), "weights": w, "scale": scale}  # fmt: skip
+        return {
+            "x_start": x_start,
+            "waypoint": waypoint,
+            "eta": eta,
+            "named": named,
+            "prior": prior,
+            "gamma": float(gamma),
+            "weights": w,
+            "scale": scale,
+        }
 
     def _named(self, eta: np.ndarray) -> np.ndarray:
         if self.parameter_map is None:
@@ -238,8 +271,9 @@ class LocalPlanner:
             attempts = WARM_CAPPED_ATTEMPTS if cfg.warm_iteration_cap is not None else 0
             spent = 0
             for _ in range(attempts if data["gamma"] > 0 else 0):
-                sol = self._solve(data, states, inputs, data["gamma"], warm=True,
-                                  nlp=self._capped_nlp())  # fmt: skip
+                sol = self._solve(
+                    data, states, inputs, data["gamma"], warm=True, nlp=self._capped_nlp()
+                )
                 spent += max(sol["iterations"], 0)
                 if sol["ok"]:
                     plan = self._result(data, {**sol, "iterations": spent}, "solved", None, t0)
@@ -250,16 +284,18 @@ class LocalPlanner:
                 states, inputs = sol["states"], sol["inputs"]  # continue from it
         else:
             warm = False
-            x_pd, u_pd = self._pd_cold_fn(data["x_start"], data["waypoint"], data["named"],
-                                          data["eta"])  # fmt: skip
+            x_pd, u_pd = self._pd_cold_fn(
+                data["x_start"], data["waypoint"], data["named"], data["eta"]
+            )
             states = np.vstack([data["x_start"][None, :], np.asarray(x_pd).T])
             inputs = np.asarray(u_pd).T
             if cfg.presolve_gamma_zero and data["gamma"] > 0:
                 sol = self._solve(data, states, inputs, gamma=0.0, warm=False)
                 if sol["ok"]:
                     states, inputs, warm = sol["states"], sol["inputs"], True
-                    best = self._capped_passes(data, states, inputs,
-                                               cfg.resolved_cold_capped_passes)
+                    best = self._capped_passes(
+                        data, states, inputs, cfg.resolved_cold_capped_passes
+                    )
                     if best is not None:
                         best["iterations"] += sol["iterations"]
                         plan = self._result(data, best, "solved", None, t0)
@@ -267,8 +303,9 @@ class LocalPlanner:
                         return plan
             elif data["gamma"] > 0 and cfg.resolved_cold_iteration_cap is not None:
                 # RTI-like cold start: the capped iterate, re-simulated, when feasible
-                sol = self._solve(data, states, inputs, data["gamma"], warm=False,
-                                  nlp=self._cold_capped_nlp())  # fmt: skip
+                sol = self._solve(
+                    data, states, inputs, data["gamma"], warm=False, nlp=self._cold_capped_nlp()
+                )
                 if sol["ok"]:
                     plan = self._result(data, sol, "solved", None, t0)
                     self._previous = plan
@@ -298,8 +335,16 @@ class LocalPlanner:
         s = data["scale"]
         prior_scaled = s[:, None] * data["prior"] * s[None, :]
         floor = 1e-6 * np.diag(prior_scaled)
-        parts = [data["x_start"], data["waypoint"], data["eta"], s, vech_numpy(prior_scaled),
-                 data["weights"] * s**2, floor, [gamma]]  # fmt: skip
+        parts = [
+            data["x_start"],
+            data["waypoint"],
+            data["eta"],
+            s,
+            vech_numpy(prior_scaled),
+            data["weights"] * s**2,
+            floor,
+            [gamma],
+        ]
         if proj is not None:
             parts += [proj[0].ravel(order="F"), proj[1]]
         return np.concatenate([np.atleast_1d(np.asarray(p, float)) for p in parts])
@@ -312,8 +357,9 @@ class LocalPlanner:
         accumulators are then relative gains); weights are floored at 1e-9 of the
         largest, so a zero weight gives a direction that barely counts.
         """
-        _, info = self.model.rollout_information(states, inputs, data["eta"], self.config.dt_s,
-                                                 self.config.info_steps)  # fmt: skip
+        _, info = self.model.rollout_information(
+            states, inputs, data["eta"], self.config.dt_s, self.config.info_steps
+        )
         w = np.maximum(data["weights"], 1e-9 * np.max(data["weights"]) + 1e-300)
         b_inv = 1.0 / np.sqrt(w)
         m_w = b_inv[:, None] * (data["prior"] + info) * b_inv[None, :]
@@ -354,8 +400,9 @@ class LocalPlanner:
         if not passes or self.config.warm_iteration_cap is None:
             return None
         for _ in range(passes):
-            sol = self._solve(data, states, inputs, data["gamma"], warm=True,
-                              nlp=self._capped_nlp())  # fmt: skip
+            sol = self._solve(
+                data, states, inputs, data["gamma"], warm=True, nlp=self._capped_nlp()
+            )
             total += max(sol["iterations"], 0)
             if not sol["ok"]:
                 break
@@ -367,19 +414,29 @@ class LocalPlanner:
     def _capped_nlp(self) -> BuiltNlp:
         """The warm solver capped at ``warm_iteration_cap`` (built on first use)."""
         if self._nlp_capped is None:
-            self._nlp_capped = build_nlp(self.model, self.config, self.formulation,
-                                         self.constraints, warm=True,
-                                         max_iter=self.config.warm_iteration_cap)  # fmt: skip
+            self._nlp_capped = build_nlp(
+                self.model,
+                self.config,
+                self.formulation,
+                self.constraints,
+                warm=True,
+                max_iter=self.config.warm_iteration_cap,
+            )
         return self._nlp_capped
 
     def _cold_capped_nlp(self) -> BuiltNlp:
         """The cold solver capped at ``resolved_cold_iteration_cap`` (built on first use)."""
         if self._nlp_cold_capped is None:
             cfg = self.config
-            self._nlp_cold_capped = build_nlp(self.model, cfg, self.formulation,
-                                              self.constraints, warm=False,
-                                              max_iter=cfg.resolved_cold_iteration_cap,
-                                              mu_init=cfg.cold_capped_mu_init)  # fmt: skip
+            self._nlp_cold_capped = build_nlp(
+                self.model,
+                cfg,
+                self.formulation,
+                self.constraints,
+                warm=False,
+                max_iter=cfg.resolved_cold_iteration_cap,
+                mu_init=cfg.cold_capped_mu_init,
+            )
         return self._nlp_cold_capped
 
     def _rollout(self, x_start: np.ndarray, inputs: np.ndarray, eta: np.ndarray) -> np.ndarray:
@@ -399,14 +456,18 @@ class LocalPlanner:
             return None
         return {"states": states, "inputs": inputs, "violation": viol}
 
-    def _solve(self, data: dict, states, inputs, gamma: float, warm: bool,
-               nlp: BuiltNlp | None = None) -> dict:  # fmt: skip
+    def _solve(
+        self, data: dict, states, inputs, gamma: float, warm: bool, nlp: BuiltNlp | None = None
+    ) -> dict:
         tracking = gamma == 0.0
         capped = nlp is not None
         if nlp is None:
             nlp = self.nlp_tracking[warm] if tracking else (self.nlp_warm if warm else self.nlp)
-        proj = (self._directions(data, states, inputs)
-                if self.formulation == "projected" and not tracking else None)  # fmt: skip
+        proj = (
+            self._directions(data, states, inputs)
+            if self.formulation == "projected" and not tracking
+            else None
+        )
         p = self._parameters(data, gamma, proj)
         w0 = self._pack(nlp, data, states, inputs, proj)
         sol = nlp.solver(x0=w0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
@@ -431,17 +492,26 @@ class LocalPlanner:
             if accepted is not None:  # RTI-like: feasible after the capped iterations
                 ok, status = True, "solved"
                 states_out, inputs_out = accepted["states"], accepted["inputs"]
-                message = (f"capped at {nlp.solver.stats().get('iter_count', -1)} iterations "
-                           f"(re-simulated violation {accepted['violation']:.1e})")
-        return {"ok": ok, "status": status, "message": message, "states": states_out,
-                "inputs": inputs_out, "iterations": int(stats.get("iter_count", -1)),
-                "gamma": gamma}  # fmt: skip
+                message = (
+                    f"capped at {nlp.solver.stats().get('iter_count', -1)} iterations "
+                    f"(re-simulated violation {accepted['violation']:.1e})"
+                )
+        return {
+            "ok": ok,
+            "status": status,
+            "message": message,
+            "states": states_out,
+            "inputs": inputs_out,
+            "iterations": int(stats.get("iter_count", -1)),
+            "gamma": gamma,
+        }
 
     def _evaluate(self, data: dict | None, states, inputs) -> tuple[np.ndarray, float]:
         if data is None:
             return np.full((self.neta, self.neta), np.nan), float("nan")
-        _, info = self.model.rollout_information(states, inputs, data["eta"], self.config.dt_s,
-                                                 self.config.info_steps)  # fmt: skip
+        _, info = self.model.rollout_information(
+            states, inputs, data["eta"], self.config.dt_s, self.config.info_steps
+        )
         try:
             value = criterion_value(data["prior"] + info, data["weights"], self.config.criterion)
         except Exception:
@@ -451,12 +521,21 @@ class LocalPlanner:
     def _result(self, data, sol, status, fallback, t0, message=None) -> LocalPlan:
         info, value = self._evaluate(data, sol["states"], sol["inputs"])
         return LocalPlan(
-            status=status, success=fallback is None, states=sol["states"], inputs=sol["inputs"],
-            dt_s=self.config.dt_s, solve_time_s=time.perf_counter() - t0,
-            iterations=sol["iterations"], information=info, criterion=value, gamma=sol["gamma"],
-            fallback_used=fallback, solver=self.config.solver, formulation=self.formulation,
+            status=status,
+            success=fallback is None,
+            states=sol["states"],
+            inputs=sol["inputs"],
+            dt_s=self.config.dt_s,
+            solve_time_s=time.perf_counter() - t0,
+            iterations=sol["iterations"],
+            information=info,
+            criterion=value,
+            gamma=sol["gamma"],
+            fallback_used=fallback,
+            solver=self.config.solver,
+            formulation=self.formulation,
             message=sol["message"] if message is None else message,
-        )  # fmt: skip
+        )
 
     def _fallback(self, x_start, status, message, t0, gamma, data=None) -> LocalPlan:
         """Shifted previous plan, else a braking rollout, else holding the start state."""
@@ -470,8 +549,9 @@ class LocalPlanner:
             kind = "shifted_previous"
         elif x_ok and self._last_eta is not None:
             eta = self._last_eta
-            states, inputs = pd_rollout(self.model, x_start, None, self._named(eta), eta,
-                                        self.u_max, cfg.dt_s, n, 1.0)  # fmt: skip
+            states, inputs = pd_rollout(
+                self.model, x_start, None, self._named(eta), eta, self.u_max, cfg.dt_s, n, 1.0
+            )
             kind = "braking"
         else:
             x0 = x_start if x_ok else np.zeros(self.model.nx)
@@ -479,11 +559,21 @@ class LocalPlanner:
             kind = "hold"
         info, value = self._evaluate(data, states, inputs)
         return LocalPlan(
-            status=status, success=False, states=states, inputs=inputs, dt_s=cfg.dt_s,
-            solve_time_s=time.perf_counter() - t0, iterations=0, information=info,
-            criterion=value, gamma=gamma, fallback_used=kind, solver=cfg.solver,
-            formulation=self.formulation, message=message,
-        )  # fmt: skip
+            status=status,
+            success=False,
+            states=states,
+            inputs=inputs,
+            dt_s=cfg.dt_s,
+            solve_time_s=time.perf_counter() - t0,
+            iterations=0,
+            information=info,
+            criterion=value,
+            gamma=gamma,
+            fallback_used=kind,
+            solver=cfg.solver,
+            formulation=self.formulation,
+            message=message,
+        )
 
 
 def _closest(states: np.ndarray, x: np.ndarray, model: InformationModel) -> int:

@@ -10,9 +10,17 @@ from rattle6d.dynamics.state import rotation_world_body
 from rattle6d.planning.local_model import InformationModel
 
 
-def pd_rollout(model: InformationModel, x_start: np.ndarray, target: np.ndarray | None,
-               named: np.ndarray, eta: np.ndarray, u_max: np.ndarray, dt_s: float,
-               steps: int, period_s: float) -> tuple[np.ndarray, np.ndarray]:
+def pd_rollout(
+    model: InformationModel,
+    x_start: np.ndarray,
+    target: np.ndarray | None,
+    named: np.ndarray,
+    eta: np.ndarray,
+    u_max: np.ndarray,
+    dt_s: float,
+    steps: int,
+    period_s: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """Roll out a saturated critically damped PD law toward ``target`` (or brake).
 
     A dynamically consistent start for the NLP (the straight-line guess sends
@@ -31,18 +39,17 @@ def pd_rollout(model: InformationModel, x_start: np.ndarray, target: np.ndarray 
 
     Returns:
         ``(states (steps+1, nx), inputs (steps, nu))``.
-    """  # fmt: skip
+    """
     dyn = model.dynamics
     mode = model.mode
     omega = 2 * np.pi / period_s
     mass = named[0]
-    inertia = np.array([named[3]]) if mode == "granite" else np.asarray(named[4:7])
-    lay = dyn.layout
+    inertia = np.asarray(named[mode.moments], dtype=float)
     x = np.asarray(x_start, dtype=float).copy()
     states, inputs = [x.copy()], []
-    npos = 2 if mode == "granite" else 3
+    npos = mode.n_lin
     for _ in range(steps):
-        v, w = x[lay.velocity], x[lay.angular_velocity]
+        v, w = x[mode.velocity], x[mode.angular_velocity]
         if target is None:
             e_pos, e_att = np.zeros(npos), np.zeros(inertia.size)
             v_ref, w_ref = np.zeros_like(v), np.zeros_like(w)
@@ -51,8 +58,8 @@ def pd_rollout(model: InformationModel, x_start: np.ndarray, target: np.ndarray 
             d = dyn.difference(x, target)
             rot = rotation_world_body(mode, x)[:npos, :npos]
             e_pos = rot.T @ d[:npos]
-            e_att = d[npos:npos + inertia.size]
-            v_ref, w_ref = target[lay.velocity], target[lay.angular_velocity]
+            e_att = d[npos : npos + inertia.size]
+            v_ref, w_ref = target[mode.velocity], target[mode.angular_velocity]
             kp = omega**2
         force = mass * (kp * e_pos - 2 * omega * (v - v_ref))
         torque = inertia * (kp * e_att - 2 * omega * (w - w_ref))
@@ -63,8 +70,9 @@ def pd_rollout(model: InformationModel, x_start: np.ndarray, target: np.ndarray 
     return np.array(states), np.array(inputs)
 
 
-def shifted(states: np.ndarray, inputs: np.ndarray, x_start: np.ndarray,
-            model: InformationModel) -> tuple[np.ndarray, np.ndarray, int]:
+def shifted(
+    states: np.ndarray, inputs: np.ndarray, x_start: np.ndarray, model: InformationModel
+) -> tuple[np.ndarray, np.ndarray, int]:
     """The previous plan shifted to the stage closest to ``x_start``, padded at the end.
 
     The closest stage minimises the tangent distance (position and velocity).
@@ -73,7 +81,7 @@ def shifted(states: np.ndarray, inputs: np.ndarray, x_start: np.ndarray,
 
     Returns:
         ``(states, inputs, shift)``.
-    """  # fmt: skip
+    """
     dyn = model.dynamics
     dist = [np.linalg.norm(dyn.difference(s, x_start)) for s in states]
     shift = int(np.argmin(dist))
@@ -85,32 +93,31 @@ def shifted(states: np.ndarray, inputs: np.ndarray, x_start: np.ndarray,
     return new_states, new_inputs, shift
 
 
-def pd_rollout_function(model: InformationModel, u_max: np.ndarray, dt_s: float, steps: int,
-                        period_s: float) -> ca.Function:
+def pd_rollout_function(
+    model: InformationModel, u_max: np.ndarray, dt_s: float, steps: int, period_s: float
+) -> ca.Function:
     """:func:`pd_rollout` toward a target as one CasADi Function (built once, ~10x faster).
 
     Returns:
         ``(x_start, target, named, eta) -> (states (nx, steps), inputs (nu, steps))``,
         the states after each step (``x_start`` excluded).
-    """  # fmt: skip
+    """
     dyn, mode = model.dynamics, model.mode
     nx = model.nx
     x, target = ca.MX.sym("x", nx), ca.MX.sym("target", nx)
     named, eta = ca.MX.sym("named", dyn.ntheta), ca.MX.sym("eta", model.neta)
     omega = 2 * np.pi / period_s
-    lay = dyn.layout
-    npos = 2 if mode == "granite" else 3
-    if mode == "granite":
-        inertia = named[3]
+    npos = mode.n_lin
+    inertia = named[mode.moments]
+    if mode.planar:
         c, s = ca.cos(x[2]), ca.sin(x[2])
         rot = ca.vertcat(ca.horzcat(c, -s), ca.horzcat(s, c))
     else:
-        inertia = named[4:7]
         rot = rb.quaternion_to_rotation(x[3:7] / ca.norm_2(x[3:7]))
     d = dyn.difference_fn(x, target)
-    e_pos, e_att = rot.T @ d[:npos], d[npos:npos + (1 if mode == "granite" else 3)]
-    v, w = x[lay.velocity], x[lay.angular_velocity]
-    v_ref, w_ref = target[lay.velocity], target[lay.angular_velocity]
+    e_pos, e_att = rot.T @ d[:npos], d[npos : npos + mode.n_ang]
+    v, w = x[mode.velocity], x[mode.angular_velocity]
+    v_ref, w_ref = target[mode.velocity], target[mode.angular_velocity]
     force = named[0] * (omega**2 * e_pos - 2 * omega * (v - v_ref))
     torque = inertia * (omega**2 * e_att - 2 * omega * (w - w_ref))
     lim = ca.DM(u_max)

@@ -41,9 +41,10 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
-from rattle6d.dynamics import rigid_body as rb
-from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
-from rattle6d.estimation.twist_model import twist_rate_expr
+from rattle6d.dynamics.free_flyer import FreeFlyerDynamics, renormalised, state_rate
+from rattle6d.dynamics.integrators import rk4
+from rattle6d.dynamics.twist import twist_rate_expr
+from rattle6d.model.mode import ModeSpec
 
 Formulation = Literal["exact", "projected"]
 SensitivityStep = Literal["rk4", "euler"]
@@ -80,38 +81,24 @@ def unvech_numpy(vec: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def state_rate_expr(mode: str, x, u, named):
+def state_rate_expr(mode: ModeSpec, x, u, named):
     """State derivative with the closed-form twist rate (same model as FreeFlyerDynamics.f).
 
     About 10x smaller an expression than the spatial-inertia solve, which matters
     for the planner's exact Hessians (the tests prove the two steps equal).
     """
-    if mode == "granite":
-        yaw, v3 = x[2], x[3:6]
-        c, s = ca.cos(yaw), ca.sin(yaw)
-        p_dot = ca.vertcat(c * v3[0] - s * v3[1], s * v3[0] + c * v3[1])
-        return ca.vertcat(p_dot, v3[2], twist_rate_expr(mode, v3, u, named))
-    q, v = x[3:7], x[7:13]
-    p_dot = rb.quaternion_to_rotation(q / ca.norm_2(q)) @ v[0:3]
-    return ca.vertcat(p_dot, rb.quaternion_rate(q, v[3:6]), twist_rate_expr(mode, v, u, named))
+    return state_rate(mode, x, lambda v: twist_rate_expr(mode, v, u, named))
 
 
-def state_step_expr(mode: str, x, u, named, dt, renormalise: bool = True):
+def state_step_expr(mode: ModeSpec, x, u, named, dt, renormalise: bool = True):
     """RK4 step of :func:`state_rate_expr`, quaternion renormalised (as FreeFlyerDynamics).
 
     ``renormalise=False`` skips the final ``q / |q|`` (RK4 keeps ``|q|`` to
     O(dt^5 w^5), ~1e-9 over a plan): it removes a strongly non-convex term from
     the planner's Lagrangian (the attitude rates of the plan are small).
     """
-    k1 = state_rate_expr(mode, x, u, named)
-    k2 = state_rate_expr(mode, x + dt / 2 * k1, u, named)
-    k3 = state_rate_expr(mode, x + dt / 2 * k2, u, named)
-    k4 = state_rate_expr(mode, x + dt * k3, u, named)
-    x_next = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    if mode == "iss" and renormalise:
-        q = x_next[3:7]
-        x_next = ca.vertcat(x_next[0:3], q / ca.norm_2(q), x_next[7:13])
-    return x_next
+    x_next = rk4(lambda z: state_rate_expr(mode, z, u, named), x, dt)
+    return renormalised(mode, x_next) if renormalise else x_next
 
 
 class InformationModel:
@@ -134,10 +121,14 @@ class InformationModel:
         info_weight: ``Sigma^{-1}`` as a numpy vector.
     """
 
-    def __init__(self, dynamics: FreeFlyerDynamics, measurement_std: np.ndarray,
-                 parameter_map: ca.Function | None = None,
-                 sensitivity: SensitivityStep = "rk4",
-                 directions: int | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        dynamics: FreeFlyerDynamics,
+        measurement_std: np.ndarray,
+        parameter_map: ca.Function | None = None,
+        sensitivity: SensitivityStep = "rk4",
+        directions: int | None = None,
+    ) -> None:
         # (renormalise kept: the planner's step equals FreeFlyerDynamics.step)
         if dynamics.parametrisation != "named":
             raise ValueError("InformationModel needs FreeFlyerDynamics(..., 'named')")
@@ -145,8 +136,7 @@ class InformationModel:
         self.dynamics = dynamics
         self.mode = mode
         self.nx, self.nu = dynamics.nx, dynamics.nu
-        lay = dynamics.layout
-        self.velocity = slice(lay.velocity.start, lay.angular_velocity.stop)
+        self.velocity = mode.twist
         self.nv = self.velocity.stop - self.velocity.start
         self.neta = dynamics.ntheta if parameter_map is None else parameter_map.size1_in(0)
         self.nvech = self.neta * (self.neta + 1) // 2
@@ -170,11 +160,7 @@ class InformationModel:
             return twist_rate_expr(mode, vv, u, named)
 
         if sensitivity == "rk4":
-            k1 = rate(v)
-            k2 = rate(v + dt / 2 * k1)
-            k3 = rate(v + dt / 2 * k2)
-            k4 = rate(v + dt * k3)
-            v_next = v + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            v_next = rk4(rate, v, dt)
             a_mat, g_mat = ca.jacobian(v_next, v), ca.jacobian(v_next, eta)
         elif sensitivity == "euler":
             r0 = rate(v)
@@ -184,41 +170,50 @@ class InformationModel:
             raise ValueError(f"unknown sensitivity step {sensitivity!r}; allowed: rk4, euler")
         s_sym = ca.SX.sym("S", self.nv, self.neta)
         s_next = a_mat @ s_sym + g_mat
-        self.sensitivity_step = ca.Function("sensitivity_step", [v, u, eta, dt, s_sym],
-                                            [ca.densify(s_next)])  # fmt: skip
-        self.step = ca.Function("step", [x, u, eta, dt],
-                                [state_step_expr(mode, x, u, named, dt)])  # fmt: skip
+        self.sensitivity_step = ca.Function(
+            "sensitivity_step", [v, u, eta, dt, s_sym], [ca.densify(s_next)]
+        )
+        self.step = ca.Function("step", [x, u, eta, dt], [state_step_expr(mode, x, u, named, dt)])
         x_next = self.step(x, u, eta, dt)
         wgt = ca.DM(self.info_weight)
 
         # exact layout
         z = ca.SX.sym("z", self.nz_exact)
-        s_k = ca.reshape(z[self.nx:self.nx + self.nv * self.neta], self.nv, self.neta)
-        f_k = z[self.nx + self.nv * self.neta:]
+        s_k = ca.reshape(z[self.nx : self.nx + self.nv * self.neta], self.nv, self.neta)
+        f_k = z[self.nx + self.nv * self.neta :]
         scale = ca.SX.sym("scale", self.neta)
         a_z = ca.substitute(a_mat, v, z[self.velocity])
         g_z = ca.substitute(g_mat, v, z[self.velocity])
         s_n = a_z @ s_k + g_z @ ca.diag(scale)
         f_n = f_k + vech(s_n.T @ (wgt * s_n))
-        self.step_exact = ca.Function("step_exact", [z, u, eta, dt, scale],
-                                      [ca.vertcat(ca.substitute(x_next, x, z[:self.nx]),
-                                                  ca.vec(s_n), f_n)])  # fmt: skip
+        self.step_exact = ca.Function(
+            "step_exact",
+            [z, u, eta, dt, scale],
+            [ca.vertcat(ca.substitute(x_next, x, z[: self.nx]), ca.vec(s_n), f_n)],
+        )
         # projected layout: S D (nv x r) and one accumulator per direction
         zl = ca.SX.sym("z", self.nz_projected)
         dmat = ca.SX.sym("D", self.neta, self.nr)
-        sd_k = ca.reshape(zl[self.nx:self.nx + self.nv * self.nr], self.nv, self.nr)
-        acc_k = zl[self.nx + self.nv * self.nr:]
+        sd_k = ca.reshape(zl[self.nx : self.nx + self.nv * self.nr], self.nv, self.nr)
+        acc_k = zl[self.nx + self.nv * self.nr :]
         a_l = ca.substitute(a_mat, v, zl[self.velocity])
         g_l = ca.substitute(g_mat, v, zl[self.velocity])
         sd_n = a_l @ sd_k + g_l @ dmat
         acc_n = acc_k + ca.sum1(wgt * sd_n**2).T
         self.step_projected = ca.Function(
-            "step_projected", [zl, u, eta, dt, dmat],
-            [ca.vertcat(ca.substitute(x_next, x, zl[:self.nx]), ca.vec(sd_n), acc_n)],
-        )  # fmt: skip
+            "step_projected",
+            [zl, u, eta, dt, dmat],
+            [ca.vertcat(ca.substitute(x_next, x, zl[: self.nx]), ca.vec(sd_n), acc_n)],
+        )
 
-    def rollout_information(self, states: np.ndarray, inputs: np.ndarray, eta: np.ndarray,
-                            dt_s: float, steps: int | None = None):
+    def rollout_information(
+        self,
+        states: np.ndarray,
+        inputs: np.ndarray,
+        eta: np.ndarray,
+        dt_s: float,
+        steps: int | None = None,
+    ):
         """Sensitivities and Fisher information of a plan (numeric, this model).
 
         Args:
@@ -230,7 +225,7 @@ class InformationModel:
 
         Returns:
             ``(S, F)``: sensitivities (steps+1, nv, neta) and information (neta, neta).
-        """  # fmt: skip
+        """
         n = inputs.shape[0] if steps is None else steps
         nv, ne = self.nv, self.neta
         if n == 0:
@@ -240,17 +235,18 @@ class InformationModel:
             s_acc = ca.MX.sym("S", nv * ne)
             v, u = ca.MX.sym("v", nv), ca.MX.sym("u", self.nu)
             eta_s, dt = ca.MX.sym("eta", ne), ca.MX.sym("dt")
-            s_next = ca.vec(self.sensitivity_step(v, u, eta_s, dt,
-                                                  ca.reshape(s_acc, nv, ne)))  # fmt: skip
+            s_next = ca.vec(self.sensitivity_step(v, u, eta_s, dt, ca.reshape(s_acc, nv, ne)))
             one = ca.Function("sens", [s_acc, v, u, eta_s, dt], [s_next])
             roll = self._rollouts[n] = one.mapaccum("sens_rollout", n)
-        sens = np.asarray(roll(np.zeros(nv * ne), states[:n, self.velocity].T, inputs[:n].T,
-                               eta, dt_s))  # fmt: skip
+        sens = np.asarray(
+            roll(np.zeros(nv * ne), states[:n, self.velocity].T, inputs[:n].T, eta, dt_s)
+        )
         s_k = sens.T.reshape(n, ne, nv).transpose(0, 2, 1)  # column-major vec -> (n, nv, ne)
         info = np.einsum("kia,i,kib->ab", s_k, self.info_weight, s_k)
         return np.concatenate([np.zeros((1, nv, ne)), s_k]), info
 
-    def dynamics_step(self, x: np.ndarray, u: np.ndarray, eta: np.ndarray,
-                      dt_s: float) -> np.ndarray:
+    def dynamics_step(
+        self, x: np.ndarray, u: np.ndarray, eta: np.ndarray, dt_s: float
+    ) -> np.ndarray:
         """One numeric RK4 step of the state with parameters ``eta``."""
         return np.asarray(self.step(x, u, eta, dt_s)).ravel()

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from rattle6d.model.mode import ModeSpec
 from rattle6d.planning.information import criterion_expr
 from rattle6d.planning.local_model import InformationModel, unvech
 from rattle6d.planning.local_settings import LocalPlannerConfig
@@ -52,47 +53,47 @@ class BuiltNlp:
     constraint_fn: ca.Function | None = None
 
 
-def _state_error(mode: str, x, xg, cfg: LocalPlannerConfig):
+def _state_error(mode: ModeSpec, x, xg, cfg: LocalPlannerConfig):
     """Weighted squared tracking error of ``x`` to the waypoint ``xg`` (smooth)."""
-    if mode == "granite":
-        dp, dv = x[0:2] - xg[0:2], x[3:6] - xg[3:6]
+    dp = x[mode.position] - xg[mode.position]
+    dv = x[mode.velocity] - xg[mode.velocity]
+    dw = x[mode.angular_velocity] - xg[mode.angular_velocity]
+    if mode.planar:
         att = 2 * (1 - ca.cos(x[2] - xg[2]))  # ~ dyaw^2
-        return (cfg.position_weight * ca.sumsqr(dp) + cfg.attitude_weight * att
-                + cfg.velocity_weight * ca.sumsqr(dv[0:2])
-                + cfg.angular_velocity_weight * dv[2] ** 2)  # fmt: skip
-    dp = x[0:3] - xg[0:3]
-    # xg's quaternion is flipped into x_start's hemisphere by the planner: convex in q,
-    # 4 |q - q_g|^2 ~ angle^2 for unit q (1 - (q.q_g)^2 would be concave along q).
-    att = 4 * ca.sumsqr(x[3:7] - xg[3:7])
-    return (cfg.position_weight * ca.sumsqr(dp) + cfg.attitude_weight * att
-            + cfg.velocity_weight * ca.sumsqr(x[7:10] - xg[7:10])
-            + cfg.angular_velocity_weight * ca.sumsqr(x[10:13] - xg[10:13]))  # fmt: skip
+    else:
+        # xg's quaternion is flipped into x_start's hemisphere by the planner: convex in q,
+        # 4 |q - q_g|^2 ~ angle^2 for unit q (1 - (q.q_g)^2 would be concave along q).
+        att = 4 * ca.sumsqr(x[3:7] - xg[3:7])
+    return (
+        cfg.position_weight * ca.sumsqr(dp)
+        + cfg.attitude_weight * att
+        + cfg.velocity_weight * ca.sumsqr(dv)
+        + cfg.angular_velocity_weight * ca.sumsqr(dw)
+    )
 
 
-def _terminal_region(mode: str, x, xg, cfg: LocalPlannerConfig):
+def _terminal_region(mode: ModeSpec, x, xg, cfg: LocalPlannerConfig):
     """Terminal constraints ``g`` and bounds: box on position, velocity, attitude."""
     tp, tv = cfg.terminal_position_tol_m, cfg.terminal_velocity_tol_mps
     tw, ta = cfg.terminal_angular_rate_tol_radps, cfg.terminal_attitude_tol_rad
-    if mode == "granite":
-        g = ca.vertcat(x[0:2] - xg[0:2], x[3:5] - xg[3:5], x[5] - xg[5],
-                       1 - ca.cos(x[2] - xg[2]))  # fmt: skip
-        ub = np.r_[tp, tp, tv, tv, tw, 1 - np.cos(ta)]
-        lb = np.r_[-ub[:5], -np.inf]
-        return g, lb, ub
-    g = ca.vertcat(x[0:3] - xg[0:3], x[7:10] - xg[7:10], x[10:13] - xg[10:13],
-                   ca.dot(x[3:7], xg[3:7]))  # fmt: skip
-    ub = np.r_[[tp] * 3, [tv] * 3, [tw] * 3, np.inf]
-    lb = np.r_[-ub[:9], np.cos(ta / 2)]
-    return g, lb, ub
+    box = [x[sl] - xg[sl] for sl in (mode.position, mode.velocity, mode.angular_velocity)]
+    ub = np.r_[[tp] * mode.n_lin, [tv] * mode.n_lin, [tw] * mode.n_ang]
+    if mode.planar:  # 1 - cos(dyaw) <= 1 - cos(tol)
+        g = ca.vertcat(*box, 1 - ca.cos(x[2] - xg[2]))
+        return g, np.r_[-ub, -np.inf], np.r_[ub, 1 - np.cos(ta)]
+    g = ca.vertcat(*box, ca.dot(x[3:7], xg[3:7]))  # q . q_g >= cos(tol / 2)
+    return g, np.r_[-ub, np.cos(ta / 2)], np.r_[ub, np.inf]
 
 
 def _path_constraints(model: InformationModel, x, cfg: LocalPlannerConfig, constraints):
     """Speed, angular-rate and world constraints of one stage: ``g``, lb, ub."""
-    lay = model.dynamics.layout
-    v, w = x[lay.velocity], x[lay.angular_velocity]
-    pos = x[lay.position]
-    gs = [ca.sumsqr(v) / cfg.velocity_max_mps**2 - 1,
-          ca.sumsqr(w) / cfg.angular_rate_max_radps**2 - 1]
+    mode = model.mode
+    v, w = x[mode.velocity], x[mode.angular_velocity]
+    pos = x[mode.position]
+    gs = [
+        ca.sumsqr(v) / cfg.velocity_max_mps**2 - 1,
+        ca.sumsqr(w) / cfg.angular_rate_max_radps**2 - 1,
+    ]
     lb, ub = [-np.inf, -np.inf], [0.0, 0.0]
     for c in constraints:
         e = c.expr(pos)
@@ -106,17 +107,21 @@ def _information_cost(model, cfg, formulation, z, f_prior_v, weights, floor, mu)
     """Criterion at the last information stage (exact or projected form)."""
     nx, ne = model.nx, model.neta
     if formulation == "exact":
-        f_acc = unvech(z[nx:][model.nv * ne:], ne)
+        f_acc = unvech(z[nx:][model.nv * ne :], ne)
         return criterion_expr(unvech(f_prior_v, ne) + f_acc, weights, cfg.criterion, floor)
-    gain = z[nx + model.nv * model.nr:]  # relative information gain a_i / mu_i
-    return criterion_expr(ca.diag(mu * (1 + gain)), ca.DM.ones(model.nr), cfg.criterion,
-                          1e-6 * mu)  # fmt: skip
+    gain = z[nx + model.nv * model.nr :]  # relative information gain a_i / mu_i
+    return criterion_expr(ca.diag(mu * (1 + gain)), ca.DM.ones(model.nr), cfg.criterion, 1e-6 * mu)
 
 
-def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str,
-              constraints=(), warm: bool = False,
-              max_iter: int | None = None,
-              mu_init: float | None = None) -> BuiltNlp:  # fmt: skip
+def build_nlp(
+    model: InformationModel,
+    cfg: LocalPlannerConfig,
+    formulation: str,
+    constraints=(),
+    warm: bool = False,
+    max_iter: int | None = None,
+    mu_init: float | None = None,
+) -> BuiltNlp:
     """Build the stage-structured NLP and its solver (once).
 
     Args:
@@ -141,8 +146,9 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
     else:
         nz = model.nz_exact if formulation == "exact" else model.nz_projected
     solver_name = cfg.solver
-    mu_init_default, push = (cfg.warm_mu_init, cfg.warm_bound_push) if warm else (cfg.mu_init,
-                                                                          cfg.bound_push)
+    mu_init_default, push = (
+        (cfg.warm_mu_init, cfg.warm_bound_push) if warm else (cfg.mu_init, cfg.bound_push)
+    )
     mu_init = mu_init if mu_init is not None else mu_init_default
 
     x_start, x_goal = ca.MX.sym("x_start", nx), ca.MX.sym("x_goal", nx)
@@ -158,8 +164,7 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
         params += [ca.vec(dmat), mu]
     p = ca.vertcat(*params)
 
-    rw = np.r_[[cfg.force_weight] * (2 if mode == "granite" else 3),
-               [cfg.torque_weight] * (1 if mode == "granite" else 3)]  # fmt: skip
+    rw = mode.axis_values(cfg.force_weight, cfg.torque_weight)
     u_max = np.r_[cfg.force_bounds(), cfg.torque_bounds()]
 
     w_list, lbx, ubx = [], [], []
@@ -181,9 +186,14 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
         g_list.append(expr)
         lbg.append(np.broadcast_to(lo, (expr.shape[0],)))
         ubg.append(np.broadcast_to(hi, (expr.shape[0],)))
-        equality.extend(bool(a == b) for a, b in zip(np.broadcast_to(lo, (expr.shape[0],)),
-                                                     np.broadcast_to(hi, (expr.shape[0],)),
-                                                     strict=True))  # fmt: skip
+        equality.extend(
+            bool(a == b)
+            for a, b in zip(
+                np.broadcast_to(lo, (expr.shape[0],)),
+                np.broadcast_to(hi, (expr.shape[0],)),
+                strict=True,
+            )
+        )
 
     # Variables first, in stage order [z0, u0, z1, ..., zN].
     zs, us = [], []
@@ -221,31 +231,58 @@ def build_nlp(model: InformationModel, cfg: LocalPlannerConfig, formulation: str
             break
         cost += track + ca.sum1(ca.DM(rw) * us[k] ** 2)
         if k == ni and formulation != "tracking":
-            cost += gamma * _information_cost(model, cfg, formulation, z, f_prior_v, weights,
-                                              floor, mu)  # fmt: skip
+            cost += gamma * _information_cost(
+                model, cfg, formulation, z, f_prior_v, weights, floor, mu
+            )
     if ni == n and formulation != "tracking":
-        cost += gamma * _information_cost(model, cfg, formulation, zs[n], f_prior_v, weights,
-                                          floor, mu)  # fmt: skip
+        cost += gamma * _information_cost(
+            model, cfg, formulation, zs[n], f_prior_v, weights, floor, mu
+        )
     nlp = {"x": ca.vertcat(*w_list), "p": p, "f": cost, "g": ca.vertcat(*g_list)}
     max_iter = cfg.max_iter if max_iter is None else int(max_iter)
     if solver_name == "fatrop":
-        opts = {"structure_detection": "auto", "equality": equality, "expand": cfg.expand,
-                "print_time": False, "fatrop": {"print_level": 0, "max_iter": max_iter,
-                                                "tol": cfg.tol, "mu_init": mu_init,
-                                                "bound_push": push,
-                                                "bound_frac": push}}  # fmt: skip
+        opts = {
+            "structure_detection": "auto",
+            "equality": equality,
+            "expand": cfg.expand,
+            "print_time": False,
+            "fatrop": {
+                "print_level": 0,
+                "max_iter": max_iter,
+                "tol": cfg.tol,
+                "mu_init": mu_init,
+                "bound_push": push,
+                "bound_frac": push,
+            },
+        }
     else:
-        opts = {"expand": cfg.expand, "print_time": False,
-                "ipopt": {"print_level": 0, "max_iter": max_iter, "tol": cfg.tol,
-                          "sb": "yes", "mu_init": mu_init,
-                          "bound_push": push, "bound_frac": push}}  # fmt: skip
+        opts = {
+            "expand": cfg.expand,
+            "print_time": False,
+            "ipopt": {
+                "print_level": 0,
+                "max_iter": max_iter,
+                "tol": cfg.tol,
+                "sb": "yes",
+                "mu_init": mu_init,
+                "bound_push": push,
+                "bound_frac": push,
+            },
+        }
     name = f"local_{formulation}_{solver_name}_{'warm' if warm else 'cold'}_{max_iter}"
     solver = ca.nlpsol(name, solver_name, nlp, opts)
     constraint_fn = ca.Function(f"{name}_g", [nlp["x"], p], [nlp["g"]]).expand()
     return BuiltNlp(
-        solver=solver, formulation=formulation, nw=offset, np_=p.shape[0],
-        z_index=z_index, u_index=u_index,
-        lbx=np.concatenate(lbx), ubx=np.concatenate(ubx),
-        lbg=np.concatenate(lbg), ubg=np.concatenate(ubg),
-        build_time_s=time.perf_counter() - t0, constraint_fn=constraint_fn,
-    )  # fmt: skip
+        solver=solver,
+        formulation=formulation,
+        nw=offset,
+        np_=p.shape[0],
+        z_index=z_index,
+        u_index=u_index,
+        lbx=np.concatenate(lbx),
+        ubx=np.concatenate(ubx),
+        lbg=np.concatenate(lbg),
+        ubg=np.concatenate(ubg),
+        build_time_s=time.perf_counter() - t0,
+        constraint_fn=constraint_fn,
+    )

@@ -8,14 +8,23 @@ from typing import Any, Literal
 import numpy as np
 
 from rattle6d.exceptions import ParameterError, PlanningError
-from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF
+from rattle6d.model.mode import mode_spec
 from rattle6d.planning.information import check_criterion
 
 SolverName = Literal["fatrop", "ipopt"]
 #: Floors of the prior std used to normalise the information weights (named params).
-DEFAULT_STD_FLOOR = {"m": 0.1, "cx": 0.005, "cy": 0.005, "cz": 0.005,
-                     "Ixx": 0.005, "Iyy": 0.005, "Izz": 0.005,
-                     "Ixy": 0.002, "Ixz": 0.002, "Iyz": 0.002}  # fmt: skip
+DEFAULT_STD_FLOOR = {
+    "m": 0.1,
+    "cx": 0.005,
+    "cy": 0.005,
+    "cz": 0.005,
+    "Ixx": 0.005,
+    "Iyy": 0.005,
+    "Izz": 0.005,
+    "Ixy": 0.002,
+    "Ixz": 0.002,
+    "Iyz": 0.002,
+}
 
 
 @dataclass(frozen=True)
@@ -135,15 +144,15 @@ class LocalPlannerConfig:
     expand: bool = True
 
     def __post_init__(self) -> None:
-        if self.mode not in ("granite", "iss"):
-            raise PlanningError(f"local planner mode {self.mode!r}; allowed: granite, iss")
+        try:
+            object.__setattr__(self, "mode", mode_spec(self.mode))
+        except ParameterError as err:
+            raise PlanningError(str(err)) from None
         if not (self.dt_s > 0 and self.horizon_steps >= 2):
             raise PlanningError("local planner needs dt_s > 0 and horizon_steps >= 2")
         ni = self.info_horizon_steps
         if ni is not None and not 1 <= ni <= self.horizon_steps:
-            raise PlanningError(
-                f"info_horizon_steps must be in 1..{self.horizon_steps}; got {ni}"
-            )
+            raise PlanningError(f"info_horizon_steps must be in 1..{self.horizon_steps}; got {ni}")
         cap = self.warm_iteration_cap
         if cap is not None and not 1 <= cap <= self.max_iter:
             raise PlanningError(f"warm_iteration_cap must be in 1..{self.max_iter}; got {cap}")
@@ -153,9 +162,7 @@ class LocalPlannerConfig:
         if ccap is not None and not 0 <= ccap <= self.max_iter:
             raise PlanningError(f"cold_iteration_cap must be in 0..{self.max_iter}; got {ccap}")
         if not self.cold_capped_mu_init > 0:
-            raise PlanningError(
-                f"cold_capped_mu_init must be > 0; got {self.cold_capped_mu_init}"
-            )
+            raise PlanningError(f"cold_capped_mu_init must be > 0; got {self.cold_capped_mu_init}")
         if self.formulation not in ("exact", "projected", "auto"):
             raise PlanningError(
                 f"formulation {self.formulation!r}; allowed: exact, projected, auto"
@@ -166,9 +173,14 @@ class LocalPlannerConfig:
             check_criterion(self.criterion)
         except ParameterError as err:
             raise PlanningError(str(err)) from None
-        for name in ("velocity_max_mps", "angular_rate_max_radps", "terminal_position_tol_m",
-                     "terminal_velocity_tol_mps", "terminal_attitude_tol_rad",
-                     "terminal_angular_rate_tol_radps"):  # fmt: skip
+        for name in (
+            "velocity_max_mps",
+            "angular_rate_max_radps",
+            "terminal_position_tol_m",
+            "terminal_velocity_tol_mps",
+            "terminal_attitude_tol_rad",
+            "terminal_angular_rate_tol_radps",
+        ):
             if not getattr(self, name) > 0:
                 raise PlanningError(f"{name} must be > 0; got {getattr(self, name)}")
         if any(not f > 0 for f in (*self.force_max_N, *self.torque_max_Nm)):
@@ -179,7 +191,7 @@ class LocalPlannerConfig:
         """``exact`` or ``projected`` (``auto`` resolved by mode)."""
         if self.formulation != "auto":
             return self.formulation
-        return "exact" if self.mode == "granite" else "projected"
+        return "exact" if self.mode.planar else "projected"
 
     def resolved_directions(self, n_parameters: int) -> int:
         """Directions of the projected form for ``n_parameters`` estimated parameters."""
@@ -217,19 +229,19 @@ class LocalPlannerConfig:
 
     def force_bounds(self) -> np.ndarray:
         """Per-axis force bound as a vector of the mode's size (2 or 3)."""
-        n = 2 if self.mode == "granite" else 3
+        n = self.mode.n_lin
         return np.broadcast_to(np.asarray(self.force_max_N, float)[:n], (n,)).copy()
 
     def torque_bounds(self) -> np.ndarray:
         """Per-axis torque bound (1 value on granite: tau_z, else 3)."""
         t = np.asarray(self.torque_max_Nm, float)
-        return t[-1:].copy() if self.mode == "granite" else np.broadcast_to(t, (3,)).copy()
+        return t[-1:].copy() if self.mode.planar else np.broadcast_to(t, (3,)).copy()
 
     def default_std_floor(self, names: tuple[str, ...] | None) -> np.ndarray:
         """Std floor per estimated parameter (named defaults or 1e-3)."""
         if self.std_floor is not None:
             return np.asarray(self.std_floor, dtype=float)
-        names = names or (NAMES_3DOF if self.mode == "granite" else NAMES_6DOF)
+        names = names or self.mode.parameter_names
         return np.array([DEFAULT_STD_FLOOR.get(n, 1e-3) for n in names])
 
 
@@ -242,7 +254,7 @@ def config_from_scenario(scenario: Any, **overrides: Any) -> LocalPlannerConfig:
     """
     lp, lim = scenario.local_planner, scenario.limits
     w = lp.weights
-    names = NAMES_3DOF if scenario.mode == "granite" else NAMES_6DOF
+    names = scenario.mode.parameter_names
     rel = None
     if lp.info_weights:
         unknown = set(lp.info_weights) - set(names)
@@ -253,13 +265,22 @@ def config_from_scenario(scenario: Any, **overrides: Any) -> LocalPlannerConfig:
             )
         rel = tuple(float(lp.info_weights.get(n, 0.0)) for n in names)
     fields: dict[str, Any] = {
-        "mode": scenario.mode, "dt_s": lp.dt_s, "horizon_steps": lp.horizon_steps,
-        "criterion": lp.info_criterion, "relative_weights": rel,
-        "position_weight": w.position, "velocity_weight": w.velocity,
-        "attitude_weight": w.attitude, "angular_velocity_weight": w.angular_velocity,
-        "force_weight": w.force, "torque_weight": w.torque, "terminal_weight": w.terminal,
-        "force_max_N": tuple(lim.force_body_N), "torque_max_Nm": tuple(lim.torque_body_Nm),
-        "velocity_max_mps": lim.velocity_mps, "angular_rate_max_radps": lim.angular_rate_radps,
-    }  # fmt: skip
+        "mode": scenario.mode,
+        "dt_s": lp.dt_s,
+        "horizon_steps": lp.horizon_steps,
+        "criterion": lp.info_criterion,
+        "relative_weights": rel,
+        "position_weight": w.position,
+        "velocity_weight": w.velocity,
+        "attitude_weight": w.attitude,
+        "angular_velocity_weight": w.angular_velocity,
+        "force_weight": w.force,
+        "torque_weight": w.torque,
+        "terminal_weight": w.terminal,
+        "force_max_N": tuple(lim.force_body_N),
+        "torque_max_Nm": tuple(lim.torque_body_Nm),
+        "velocity_max_mps": lim.velocity_mps,
+        "angular_rate_max_radps": lim.angular_rate_radps,
+    }
     fields.update(overrides)
     return LocalPlannerConfig(**fields)

@@ -40,17 +40,33 @@ def _seed(text: str) -> int:
 
 def add_plan_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``plan`` on an ``argparse`` subparsers object (sets ``func``)."""
-    p = subparsers.add_parser("plan", help="global kinodynamic plan of a scenario",
-                              description="Plan a scenario's global path (OMPL control "
-                                          "planner) and print a summary.")
+    p = subparsers.add_parser(
+        "plan",
+        help="global kinodynamic plan of a scenario",
+        description="Plan a scenario's global path (OMPL control planner) and print a summary.",
+    )
     p.add_argument("scenario", help="scenario TOML file")
     p.add_argument("--seed", type=_seed, default=None, help="OMPL seed (default: planner.seed)")
-    p.add_argument("--planner", choices=("rrt", "kpiece", "est"), default=None,
-                   help="OMPL control planner (default: planner.planner)")
-    p.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
-                   help="solve budget in seconds (default: planner.time_limit_s)")
-    p.add_argument("--out", type=Path, default=None, metavar="FILE",
-                   help="write the full plan (edges and waypoints) as JSON")
+    p.add_argument(
+        "--planner",
+        choices=("rrt", "kpiece", "est"),
+        default=None,
+        help="OMPL control planner (default: planner.planner)",
+    )
+    p.add_argument(
+        "--time-limit",
+        type=_positive_float,
+        default=None,
+        metavar="S",
+        help="solve budget in seconds (default: planner.time_limit_s)",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="write the full plan (edges and waypoints) as JSON",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=plan_command)
     return p
@@ -59,9 +75,22 @@ def add_plan_parser(subparsers) -> argparse.ArgumentParser:
 def plan_summary(plan: GlobalPlan) -> dict:
     """JSON-ready summary: solved, timings, duration, length, clearance, waypoints."""
     d = plan.to_dict()
-    keys = ("solved", "status", "message", "planner", "seed", "solve_time_s", "duration_s",
-            "path_length_m", "min_clearance_m", "mass_kg", "force_bound_N",
-            "waypoint_period_s", "waypoint_times_s", "waypoints")
+    keys = (
+        "solved",
+        "status",
+        "message",
+        "planner",
+        "seed",
+        "solve_time_s",
+        "duration_s",
+        "path_length_m",
+        "min_clearance_m",
+        "mass_kg",
+        "force_bound_N",
+        "waypoint_period_s",
+        "waypoint_times_s",
+        "waypoints",
+    )
     return {k: d[k] for k in keys}
 
 
@@ -73,8 +102,9 @@ def plan_command(args: argparse.Namespace) -> int:
 
     try:
         scenario = load_scenario(args.scenario)
-        plan = plan_scenario(scenario, seed=args.seed, planner=args.planner,
-                             time_limit_s=args.time_limit)
+        plan = plan_scenario(
+            scenario, seed=args.seed, planner=args.planner, time_limit_s=args.time_limit
+        )
         if args.out is not None:
             write_json_atomic(args.out, {"scenario": scenario.name, **plan.to_dict()})
     except Rattle6dError as err:

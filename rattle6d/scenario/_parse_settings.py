@@ -24,12 +24,31 @@ from rattle6d.scenario.settings import (
 )
 
 #: Authors' initial guess (albee/rattle-iros-2022, 3-DOF theta0) and defaults for the rest.
-DEFAULT_GUESS = {"m": 10.0, "cx": 0.001, "cy": 0.001, "cz": 0.001, "Ixx": 0.1, "Iyy": 0.1,
-                 "Izz": 0.1, "Ixy": 0.0, "Ixz": 0.0, "Iyz": 0.0}
+DEFAULT_GUESS = {
+    "m": 10.0,
+    "cx": 0.001,
+    "cy": 0.001,
+    "cz": 0.001,
+    "Ixx": 0.1,
+    "Iyy": 0.1,
+    "Izz": 0.1,
+    "Ixy": 0.0,
+    "Ixz": 0.0,
+    "Iyz": 0.0,
+}
 #: Prior std: m and Izz from the authors' P0 (20, 0.005 variances); CoM 5 cm; products 0.01.
-DEFAULT_PRIOR_STD = {"m": math.sqrt(20.0), "cx": 0.05, "cy": 0.05, "cz": 0.05,
-                     "Ixx": math.sqrt(0.005), "Iyy": math.sqrt(0.005), "Izz": math.sqrt(0.005),
-                     "Ixy": 0.01, "Ixz": 0.01, "Iyz": 0.01}
+DEFAULT_PRIOR_STD = {
+    "m": math.sqrt(20.0),
+    "cx": 0.05,
+    "cy": 0.05,
+    "cz": 0.05,
+    "Ixx": math.sqrt(0.005),
+    "Iyy": math.sqrt(0.005),
+    "Izz": math.sqrt(0.005),
+    "Ixy": 0.01,
+    "Ixz": 0.01,
+    "Iyz": 0.01,
+}
 #: Random walk std per update (authors: Q = 1e-8 I).
 DEFAULT_PROCESS_STD = 1e-4
 #: Authors' info weights.
@@ -89,10 +108,14 @@ def planner(t: Table, mode: str) -> PlannerSettings:
         edge_resolution_m=t.number("edge_resolution_m", d.edge_resolution_m, gt=0.0, le=0.5),
         inflation_margin_m=t.number("inflation_margin_m", d.inflation_margin_m, ge=0.0),
         force_fraction=t.number("force_fraction", d.force_fraction, gt=0.0, le=1.0),
-        attitude_policy=t.string("attitude_policy", d.attitude_policy,  # type: ignore[arg-type]
-                                 choices=("fixed", "any")),
-        goal_velocity_tolerance_mps=t.number("goal_velocity_tolerance_mps",
-                                             d.goal_velocity_tolerance_mps, gt=0.0),
+        attitude_policy=t.string(
+            "attitude_policy",
+            d.attitude_policy,  # type: ignore[arg-type]
+            choices=("fixed", "any"),
+        ),
+        goal_velocity_tolerance_mps=t.number(
+            "goal_velocity_tolerance_mps", d.goal_velocity_tolerance_mps, gt=0.0
+        ),
         velocity_weight_s=t.number("velocity_weight_s", d.velocity_weight_s, gt=0.0),
         bounds_min_m=lo,  # type: ignore[arg-type]
         bounds_max_m=hi,  # type: ignore[arg-type]
@@ -101,42 +124,60 @@ def planner(t: Table, mode: str) -> PlannerSettings:
     return out
 
 
-def _named(t: Table, key: str, allowed: tuple[str, ...], defaults: dict[str, float], *,
-           positive: bool) -> dict[str, float]:
+def _named(
+    t: Table, key: str, allowed: tuple[str, ...], defaults: dict[str, float], *, positive: bool
+) -> dict[str, float]:
     raw = t.raw(key, {})
     if not isinstance(raw, dict):
         raise t.error(key, f"must be a table of parameter = value ({', '.join(allowed)})", raw)
     out = dict(defaults)
     for name, value in raw.items():
         if name not in allowed:
-            raise t.error(f"{key}.{name}", f"is not a parameter here (allowed: "
-                                           f"{', '.join(allowed)})")
+            raise t.error(
+                f"{key}.{name}", f"is not a parameter here (allowed: {', '.join(allowed)})"
+            )
         out[name] = check_number(
-            value, lambda what, n=name, v=value: t.error(f"{key}.{n}", what, v),
-            gt=0.0 if positive else None)
+            value,
+            lambda what, n=name, v=value: t.error(f"{key}.{n}", what, v),
+            gt=0.0 if positive else None,
+        )
     return out
 
 
 def estimator(t: Table, mode: str) -> EstimatorSettings:
     """``[estimator]``: estimated parameters, initial guess, prior, noise, gate."""
     params = t.raw("parameters", list(DEFAULT_ESTIMATED[mode]))
-    if not isinstance(params, list) or not params or \
-            not all(p in PARAMETER_NAMES for p in params) or len(set(params)) != len(params):
-        raise t.error("parameters", f"must be a list of distinct names among "
-                                    f"{', '.join(PARAMETER_NAMES)}", params)
+    if (
+        not isinstance(params, list)
+        or not params
+        or not all(p in PARAMETER_NAMES for p in params)
+        or len(set(params)) != len(params)
+    ):
+        raise t.error(
+            "parameters",
+            f"must be a list of distinct names among {', '.join(PARAMETER_NAMES)}",
+            params,
+        )
     params = tuple(params)
-    guess = _named(t, "initial_guess", PARAMETER_NAMES,
-                   {p: DEFAULT_GUESS[p] for p in params}, positive=False)
+    guess = _named(
+        t, "initial_guess", PARAMETER_NAMES, {p: DEFAULT_GUESS[p] for p in params}, positive=False
+    )
     for p in ("m", "Ixx", "Iyy", "Izz"):
         if p in guess and guess[p] <= 0.0:
             raise t.error(f"initial_guess.{p}", "must be > 0", guess[p])
     out = EstimatorSettings(
         parameters=params,
         initial_guess=guess,
-        prior_std=_named(t, "prior_std", params, {p: DEFAULT_PRIOR_STD[p] for p in params},
-                         positive=True),
-        process_noise_std=_named(t, "process_noise_std", params,
-                                 dict.fromkeys(params, DEFAULT_PROCESS_STD), positive=True),
+        prior_std=_named(
+            t, "prior_std", params, {p: DEFAULT_PRIOR_STD[p] for p in params}, positive=True
+        ),
+        process_noise_std=_named(
+            t,
+            "process_noise_std",
+            params,
+            dict.fromkeys(params, DEFAULT_PROCESS_STD),
+            positive=True,
+        ),
         chi2_gate=t.number("chi2_gate", EstimatorSettings().chi2_gate, gt=0.0),
         batch_size=t.integer("batch_size", EstimatorSettings().batch_size, ge=1),
     )
@@ -146,8 +187,7 @@ def estimator(t: Table, mode: str) -> EstimatorSettings:
 
 def _weights(t: Table) -> TrackingWeights:
     d = TrackingWeights()
-    out = TrackingWeights(**{f: t.number(f, getattr(d, f), ge=0.0)
-                             for f in d.__dataclass_fields__})
+    out = TrackingWeights(**{f: t.number(f, getattr(d, f), ge=0.0) for f in d.__dataclass_fields__})
     t.finish()
     return out
 
@@ -159,15 +199,17 @@ def _gamma(t: Table) -> GammaSchedule:
     allowed = _GAMMA_PARAMS[kind]
     for key in p.data:
         if key not in allowed:
-            raise p.error(key, f"is not a parameter of a {kind!r} schedule (allowed: "
-                               f"{', '.join(allowed) or 'none'})")
+            raise p.error(
+                key,
+                f"is not a parameter of a {kind!r} schedule (allowed: "
+                f"{', '.join(allowed) or 'none'})",
+            )
     levels = p.vector("levels", list(d.levels), lengths=range(1, 65), ge=0.0)
     out = GammaSchedule(
         kind=kind,  # type: ignore[arg-type]
         gamma0=t.number("gamma0", d.gamma0, ge=0.0),
         levels=levels,
-        time_constant_fraction=p.number("time_constant_fraction", d.time_constant_fraction,
-                                        gt=0.0),
+        time_constant_fraction=p.number("time_constant_fraction", d.time_constant_fraction, gt=0.0),
         cutoff=p.number("cutoff", d.cutoff, ge=0.0, lt=1.0),
         rate=p.number("rate", d.rate, gt=0.0),
         off_ratio=p.number("off_ratio", d.off_ratio, ge=1.0),
@@ -215,16 +257,25 @@ def simulator(t: Table, resolve: Callable[[Table, str], object]) -> SimulatorSet
     d = SimulatorSettings()
     kw: dict[str, object] = {}
     kw["rate_hz"] = t.number("rate_hz", d.rate_hz, ge=250.0)
-    kw["sensor_rate_hz"] = t.number("sensor_rate_hz", d.sensor_rate_hz, gt=0.0,
-                                    le=kw["rate_hz"])  # type: ignore[arg-type]
-    for f in ("position_noise_std_m", "attitude_noise_std_rad", "velocity_noise_std_mps",
-              "angular_rate_noise_std_radps", "accel_noise_std_mps2",
-              "actuator_time_constant_s", "force_noise_std_N", "torque_noise_std_Nm",
-              "friction_force_N", "drag_coefficient_Nspm", "disturbance_force_std_N",
-              "disturbance_torque_std_Nm"):
+    kw["sensor_rate_hz"] = t.number("sensor_rate_hz", d.sensor_rate_hz, gt=0.0, le=kw["rate_hz"])  # type: ignore[arg-type]
+    for f in (
+        "position_noise_std_m",
+        "attitude_noise_std_rad",
+        "velocity_noise_std_mps",
+        "angular_rate_noise_std_radps",
+        "accel_noise_std_mps2",
+        "actuator_time_constant_s",
+        "force_noise_std_N",
+        "torque_noise_std_Nm",
+        "friction_force_N",
+        "drag_coefficient_Nspm",
+        "disturbance_force_std_N",
+        "disturbance_torque_std_Nm",
+    ):
         kw[f] = t.number(f, getattr(d, f), ge=0.0)
-    kw["dropout_probability"] = t.number("dropout_probability", d.dropout_probability, ge=0.0,
-                                         lt=1.0)
+    kw["dropout_probability"] = t.number(
+        "dropout_probability", d.dropout_probability, ge=0.0, lt=1.0
+    )
     kw["seed"] = t.integer("seed", d.seed, ge=0)
     events = []
     for e in t.tables("payload_events"):
@@ -245,13 +296,13 @@ def run(t: Table, obstacle: Callable[[Table], object]) -> RunSettings:
     d = RunSettings()
     events = []
     for e in t.tables("obstacle_events"):
-        events.append(ObstacleEvent(e.number("time_s", ge=0.0),
-                                    obstacle(e.table("obstacle", required=True))))  # type: ignore[arg-type]
+        events.append(
+            ObstacleEvent(e.number("time_s", ge=0.0), obstacle(e.table("obstacle", required=True)))
+        )  # type: ignore[arg-type]
         e.finish()
     out = RunSettings(
         time_limit_s=t.number("time_limit_s", d.time_limit_s, gt=0.0),
-        model_update_period_s=t.number("model_update_period_s", d.model_update_period_s,
-                                       gt=0.0),
+        model_update_period_s=t.number("model_update_period_s", d.model_update_period_s, gt=0.0),
         obstacle_events=tuple(sorted(events, key=lambda ev: ev.time_s)),
     )
     t.finish()

@@ -66,8 +66,9 @@ class Table:
             raise self.error(name, "must be an array of tables", value)
         return [Table(v, self.source, f"{self.key(name)}[{i}]") for i, v in enumerate(value)]
 
-    def string(self, name: str, default: str | None = None,
-               choices: Iterable[str] | None = None) -> str:
+    def string(
+        self, name: str, default: str | None = None, choices: Iterable[str] | None = None
+    ) -> str:
         """A string, optionally one of ``choices``."""
         value = self._required(name, default)
         if not isinstance(value, str):
@@ -85,8 +86,9 @@ class Table:
             raise self.error(name, "must be true or false", value)
         return value
 
-    def integer(self, name: str, default: int | None = None, *, ge: int | None = None,
-                le: int | None = None) -> int:
+    def integer(
+        self, name: str, default: int | None = None, *, ge: int | None = None, le: int | None = None
+    ) -> int:
         """An integer within ``[ge, le]``."""
         value = self._required(name, default)
         if isinstance(value, bool) or not isinstance(value, int):
@@ -97,26 +99,52 @@ class Table:
             raise self.error(name, f"must be <= {le}", value)
         return value
 
-    def number(self, name: str, default: float | None = None, *, gt: float | None = None,
-               ge: float | None = None, le: float | None = None, lt: float | None = None) -> float:
+    def number(
+        self,
+        name: str,
+        default: float | None = None,
+        *,
+        gt: float | None = None,
+        ge: float | None = None,
+        le: float | None = None,
+        lt: float | None = None,
+    ) -> float:
         """A finite real number within the given bounds (``inf`` allowed only if unbounded)."""
         value = self._required(name, default)
-        return check_number(value, lambda what: self.error(name, what, value), gt=gt, ge=ge,
-                            le=le, lt=lt)
+        return check_number(
+            value, lambda what: self.error(name, what, value), gt=gt, ge=ge, le=le, lt=lt
+        )
 
-    def vector(self, name: str, default: Sequence[float] | None = None, *,
-               lengths: Sequence[int] = (3,), gt: float | None = None,
-               ge: float | None = None) -> tuple[float, ...]:
+    def vector(
+        self,
+        name: str,
+        default: Sequence[float] | None = None,
+        *,
+        lengths: Sequence[int] = (3,),
+        gt: float | None = None,
+        ge: float | None = None,
+    ) -> tuple[float, ...]:
         """A list of numbers whose length is one of ``lengths``."""
         value = self._required(name, default)
         if not isinstance(value, list | tuple) or len(value) not in lengths:
-            allowed = (f"{min(lengths)} to {max(lengths)}" if isinstance(lengths, range)
-                       else " or ".join(str(n) for n in lengths))
+            allowed = (
+                f"{min(lengths)} to {max(lengths)}"
+                if isinstance(lengths, range)
+                else " or ".join(str(n) for n in lengths)
+            )
             raise self.error(name, f"must be a list of {allowed} numbers", value)
         out = []
         for i, item in enumerate(value):
-            out.append(check_number(item, lambda what, i=i, v=item: ScenarioError(
-                f"{self.source}: {self.key(name)}[{i}] {what}, got {v!r}"), gt=gt, ge=ge))
+            out.append(
+                check_number(
+                    item,
+                    lambda what, i=i, v=item: ScenarioError(
+                        f"{self.source}: {self.key(name)}[{i}] {what}, got {v!r}"
+                    ),
+                    gt=gt,
+                    ge=ge,
+                )
+            )
         return tuple(out)
 
     def finish(self) -> None:
@@ -124,8 +152,9 @@ class Table:
         unknown = sorted(set(self.data) - self._used)
         if unknown:
             allowed = ", ".join(sorted(self._used)) or "none"
-            raise ScenarioError(f"{self.source}: unknown key {self.key(unknown[0])!r} "
-                                f"(allowed here: {allowed})")
+            raise ScenarioError(
+                f"{self.source}: unknown key {self.key(unknown[0])!r} (allowed here: {allowed})"
+            )
 
     def _required(self, name: str, default: Any) -> Any:
         if name not in self.data and default is None:
@@ -133,8 +162,15 @@ class Table:
         return self.raw(name, default)
 
 
-def check_number(value: Any, fail, *, gt: float | None = None, ge: float | None = None,
-                 le: float | None = None, lt: float | None = None) -> float:
+def check_number(
+    value: Any,
+    fail,
+    *,
+    gt: float | None = None,
+    ge: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+) -> float:
     """Check a number against bounds; ``fail(what)`` builds the error to raise."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise fail("must be a number")

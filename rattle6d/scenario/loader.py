@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from rattle6d.exceptions import ScenarioError
+from rattle6d.model.mode import MODES, ModeSpec, mode_spec
 from rattle6d.model.spec import URDF_DIR, RobotSpec
 from rattle6d.scenario import _parse_settings as ps
 from rattle6d.scenario._table import Table
@@ -71,28 +72,34 @@ def parse_scenario(data: dict[str, Any], source: Path | str) -> Scenario:
     """
     source = Path(source)
     top = Table(data, source)
-    mode = top.string("mode", choices=("granite", "iss"))
+    mode = mode_spec(top.string("mode", choices=tuple(MODES)))
     name = top.string("name", source.stem)
     description = top.string("description", "")
     robot = _robot(top.table("robot"), mode, source)
     limits = ps.limits(top.table("limits"))
-    dim = 2 if mode == "granite" else 3
+    dim = mode.n_lin
     start = _start(top.table("start", required=True), mode)
     goal = _goal(top.table("goal", required=True), mode)
     world_t = top.table("world", required=True)
     world = _world(world_t, mode, source, start.position_m, goal.position_m)
-    planner = ps.planner(top.table("planner"), mode)
-    estimator = ps.estimator(top.table("estimator"), mode)
+    planner = ps.planner(top.table("planner"), mode.name)
+    estimator = ps.estimator(top.table("estimator"), mode.name)
     scenario = Scenario(
-        name=name, mode=mode, robot=robot, start=start, goal=goal, world=world, limits=limits,
+        name=name,
+        mode=mode,
+        robot=robot,
+        start=start,
+        goal=goal,
+        world=world,
+        limits=limits,
         planner=planner,
-        local_planner=ps.local_planner(top.table("local_planner"), mode, estimator),
+        local_planner=ps.local_planner(top.table("local_planner"), mode.name, estimator),
         controller=ps.controller(top.table("controller")),
         estimator=estimator,
-        simulator=ps.simulator(top.table("simulator"),
-                               lambda t, k: _resolve_urdf(t, k, source)),
+        simulator=ps.simulator(top.table("simulator"), lambda t, k: _resolve_urdf(t, k, source)),
         run=ps.run(top.table("run"), lambda t: _obstacle(t, mode)),
-        description=description, source=source,
+        description=description,
+        source=source,
     )
     top.finish()
     _check_endpoints(scenario, source, dim)
@@ -115,19 +122,24 @@ def with_clutter_seed(scenario: Scenario, seed: int) -> Scenario:
     n_random = sum(1 for o in scenario.world.obstacles if o.name.startswith("clutter"))
     fixed = scenario.world.obstacles[: len(scenario.world.obstacles) - n_random]
     spec = dataclasses.replace(spec, seed=seed)
-    obstacles = fixed + generate_obstacles(spec, scenario.start.position_m,
-                                           scenario.goal.position_m)
+    obstacles = fixed + generate_obstacles(
+        spec, scenario.start.position_m, scenario.goal.position_m
+    )
     world = dataclasses.replace(scenario.world, obstacles=obstacles, random=spec)
     return dataclasses.replace(scenario, world=world, name=f"{scenario.name}@{seed}")
 
 
 # -- sections ---------------------------------------------------------------------------
 
+
 def _resolve_urdf(t: Table, key: str, source: Path, value: Any = None) -> Path:
     value = t.raw(key) if value is None else value
     if not isinstance(value, str) or not value:
-        raise t.error(key, "must be a URDF file name (in urdf/) or a path relative to the "
-                           "scenario file", value)
+        raise t.error(
+            key,
+            "must be a URDF file name (in urdf/) or a path relative to the scenario file",
+            value,
+        )
     candidates = [URDF_DIR / value] if "/" not in value else []
     candidates.append((source.parent / value).resolve())
     for c in candidates:
@@ -136,48 +148,64 @@ def _resolve_urdf(t: Table, key: str, source: Path, value: Any = None) -> Path:
     raise t.error(key, f"names no URDF file (looked in {URDF_DIR} and {source.parent})", value)
 
 
-def _robot(t: Table, mode: str, source: Path) -> RobotSpec:
+def _robot(t: Table, mode: ModeSpec, source: Path) -> RobotSpec:
     urdf = _resolve_urdf(t, "urdf", source, t.raw("urdf", "astrobee.urdf"))
     names = t.raw("attachments", [])
     if not isinstance(names, list):
         raise t.error("attachments", "must be a list of URDF file names", names)
-    attachments = tuple(_resolve_urdf(t, f"attachments[{i}]", source, v)
-                        for i, v in enumerate(names))
+    attachments = tuple(
+        _resolve_urdf(t, f"attachments[{i}]", source, v) for i, v in enumerate(names)
+    )
     payload_raw = t.raw("payload", None)
     payload: int | None
     if payload_raw is None or payload_raw == "":
         payload = None
     elif isinstance(payload_raw, str):
         if payload_raw not in names:
-            raise t.error("payload", f"must be one of the attachments ({', '.join(names)}) "
-                                     f"or an index", payload_raw)
+            raise t.error(
+                "payload",
+                f"must be one of the attachments ({', '.join(names)}) or an index",
+                payload_raw,
+            )
         payload = names.index(payload_raw)
-    elif isinstance(payload_raw, int) and not isinstance(payload_raw, bool) \
-            and 0 <= payload_raw < len(names):
+    elif (
+        isinstance(payload_raw, int)
+        and not isinstance(payload_raw, bool)
+        and 0 <= payload_raw < len(names)
+    ):
         payload = payload_raw
     else:
-        raise t.error("payload", f"must be an attachment name or an index in "
-                                 f"[0, {len(names) - 1}]", payload_raw)
+        raise t.error(
+            "payload",
+            f"must be an attachment name or an index in [0, {len(names) - 1}]",
+            payload_raw,
+        )
     arm = t.raw("arm_configuration_rad", {})
     if not isinstance(arm, dict) or not all(
-            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-            for v in arm.values()):
+        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+        for v in arm.values()
+    ):
         raise t.error("arm_configuration_rad", "must be a table joint name = angle [rad]", arm)
     t.finish()
-    return RobotSpec(urdf=urdf, attachments=attachments, payload=payload, mode=mode,  # type: ignore[arg-type]
-                     arm_configuration_rad={k: float(v) for k, v in arm.items()})
+    return RobotSpec(
+        urdf=urdf,
+        attachments=attachments,
+        payload=payload,
+        mode=mode,  # type: ignore[arg-type]
+        arm_configuration_rad={k: float(v) for k, v in arm.items()},
+    )
 
 
-def _point(t: Table, key: str, mode: str, default=None, *, planar_zero: bool = True):
-    v = t.vector(key, default, lengths=(2, 3) if mode == "granite" else (3,))
-    if mode == "granite":
+def _point(t: Table, key: str, mode: ModeSpec, default=None, *, planar_zero: bool = True):
+    v = t.vector(key, default, lengths=(2, 3) if mode.planar else (3,))
+    if mode.planar:
         if len(v) == 3 and planar_zero and v[2] != 0.0:
             raise t.error(key, "must have z = 0 in granite mode (table plane)", list(v))
         v = (v[0], v[1], v[2] if len(v) == 3 else 0.0)
     return v
 
 
-def _attitude(t: Table, mode: str, required: bool) -> tuple[float, float, float, float] | None:
+def _attitude(t: Table, mode: ModeSpec, required: bool) -> tuple[float, float, float, float] | None:
     if t.has("yaw_rad") and t.has("attitude_quat_xyzw"):
         raise t.error("yaw_rad", "and attitude_quat_xyzw are exclusive: give one")
     if t.has("yaw_rad"):
@@ -189,28 +217,32 @@ def _attitude(t: Table, mode: str, required: bool) -> tuple[float, float, float,
         if abs(n - 1.0) > 1e-3:
             raise t.error("attitude_quat_xyzw", "must be a unit quaternion (x, y, z, w)", list(q))
         q = tuple(x / n for x in q)
-        if mode == "granite" and (abs(q[0]) > 1e-9 or abs(q[1]) > 1e-9):
-            raise t.error("attitude_quat_xyzw", "must be a rotation about z in granite mode",
-                          list(q))
+        if mode.planar and (abs(q[0]) > 1e-9 or abs(q[1]) > 1e-9):
+            raise t.error(
+                "attitude_quat_xyzw", "must be a rotation about z in granite mode", list(q)
+            )
         return q  # type: ignore[return-value]
     return (0.0, 0.0, 0.0, 1.0) if required else None
 
 
-def _start(t: Table, mode: str) -> StartState:
+def _start(t: Table, mode: ModeSpec) -> StartState:
     s = StartState(
         position_m=_point(t, "position_m", mode),
         velocity_mps=_point(t, "velocity_mps", mode, [0.0, 0.0, 0.0]),
         attitude_quat_xyzw=_attitude(t, mode, True),  # type: ignore[arg-type]
         angular_velocity_body_radps=t.vector("angular_velocity_body_radps", [0.0, 0.0, 0.0]),
     )
-    if mode == "granite" and any(s.angular_velocity_body_radps[:2]):
-        raise t.error("angular_velocity_body_radps", "must be about z only in granite mode",
-                      list(s.angular_velocity_body_radps))
+    if mode.planar and any(s.angular_velocity_body_radps[:2]):
+        raise t.error(
+            "angular_velocity_body_radps",
+            "must be about z only in granite mode",
+            list(s.angular_velocity_body_radps),
+        )
     t.finish()
     return s
 
 
-def _goal(t: Table, mode: str) -> Goal:
+def _goal(t: Table, mode: ModeSpec) -> Goal:
     g = Goal(
         position_m=_point(t, "position_m", mode),
         tolerance_m=t.number("tolerance_m", 0.1, gt=0.0),
@@ -221,23 +253,24 @@ def _goal(t: Table, mode: str) -> Goal:
     return g
 
 
-def _box_zone(t: Table, mode: str) -> AlignedBox:
+def _box_zone(t: Table, mode: ModeSpec) -> AlignedBox:
     lo = _point(t, "min_m", mode, planar_zero=False)
     hi = _point(t, "max_m", mode, planar_zero=False)
-    if mode == "granite":
+    if mode.planar:
         if len(t.data["min_m"]) == 2:
             lo = (lo[0], lo[1], -GRANITE_HALF_HEIGHT_M)
         if len(t.data["max_m"]) == 2:
             hi = (hi[0], hi[1], GRANITE_HALF_HEIGHT_M)
     for i in range(3):
         if not hi[i] > lo[i]:
-            raise t.error("max_m", f"must be above min_m on every axis (axis {i}: "
-                                   f"{hi[i]:g} <= {lo[i]:g})")
+            raise t.error(
+                "max_m", f"must be above min_m on every axis (axis {i}: {hi[i]:g} <= {lo[i]:g})"
+            )
     t.finish()
     return AlignedBox(lo, hi)
 
 
-def _obstacle(t: Table, mode: str) -> Obstacle:
+def _obstacle(t: Table, mode: ModeSpec) -> Obstacle:
     kind = t.string("type", choices=("box", "sphere", "ellipsoid", "cylinder"))
     center = _point(t, "center_m", mode, planar_zero=False)
     rpy = t.vector("rpy_rad", [0.0, 0.0, 0.0])
@@ -245,21 +278,22 @@ def _obstacle(t: Table, mode: str) -> Obstacle:
     h = GRANITE_HALF_HEIGHT_M
     obs: Obstacle
     if kind == "box":
-        size = t.vector("size_m", lengths=(2, 3) if mode == "granite" else (3,), gt=0.0)
+        size = t.vector("size_m", lengths=(2, 3) if mode.planar else (3,), gt=0.0)
         obs = BoxObstacle(center, rpy, size if len(size) == 3 else (*size, 2 * h), name)
     elif kind == "sphere":
         obs = SphereObstacle(center, rpy, t.number("radius_m", gt=0.0), name)
     elif kind == "ellipsoid":
-        radii = t.vector("radii_m", lengths=(2, 3) if mode == "granite" else (3,), gt=0.0)
+        radii = t.vector("radii_m", lengths=(2, 3) if mode.planar else (3,), gt=0.0)
         obs = EllipsoidObstacle(center, rpy, radii if len(radii) == 3 else (*radii, h), name)
     else:
-        obs = CylinderObstacle(center, rpy, t.number("radius_m", gt=0.0),
-                               t.number("length_m", 2 * h, gt=0.0), name)
+        obs = CylinderObstacle(
+            center, rpy, t.number("radius_m", gt=0.0), t.number("length_m", 2 * h, gt=0.0), name
+        )
     t.finish()
     return obs
 
 
-def _random(t: Table, mode: str) -> RandomObstacles:
+def _random(t: Table, mode: ModeSpec) -> RandomObstacles:
     d = RandomObstacles()
     region_min = _point(t, "region_min_m", mode, planar_zero=False)
     region_max = _point(t, "region_max_m", mode, planar_zero=False)
@@ -269,13 +303,18 @@ def _random(t: Table, mode: str) -> RandomObstacles:
     if rr[1] < rr[0]:
         raise t.error("radius_range_m", "must be [min, max] with min <= max", list(rr))
     shapes = t.raw("shapes", list(d.shapes))
-    if not isinstance(shapes, list) or not shapes or \
-            not all(s in ("cylinder", "box") for s in shapes):
+    if (
+        not isinstance(shapes, list)
+        or not shapes
+        or not all(s in ("cylinder", "box") for s in shapes)
+    ):
         raise t.error("shapes", "must be a non-empty list of cylinder, box", shapes)
     spec = RandomObstacles(
         seed=t.integer("seed", 0, ge=0),
         density=t.number("density", d.density, gt=0.0, le=0.9),
-        region_min_m=region_min, region_max_m=region_max, radius_range_m=rr,  # type: ignore[arg-type]
+        region_min_m=region_min,
+        region_max_m=region_max,
+        radius_range_m=rr,  # type: ignore[arg-type]
         shapes=tuple(shapes),
         robot_radius_m=t.number("robot_radius_m", d.robot_radius_m, ge=0.0),
         endpoint_clearance_m=t.number("endpoint_clearance_m", d.endpoint_clearance_m, ge=0.0),
@@ -286,13 +325,14 @@ def _random(t: Table, mode: str) -> RandomObstacles:
     return spec
 
 
-def _world(t: Table, mode: str, source: Path, start, goal) -> World:
+def _world(t: Table, mode: ModeSpec, source: Path, start, goal) -> World:
     keep_in = [_box_zone(b, mode) for b in t.tables("keep_in")]
     keep_out = [_box_zone(b, mode) for b in t.tables("keep_out")]
     files = t.raw("zone_files", [])
     if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
-        raise t.error("zone_files", "must be a list of paths (relative to the scenario file)",
-                      files)
+        raise t.error(
+            "zone_files", "must be a list of paths (relative to the scenario file)", files
+        )
     for i, rel in enumerate(files):
         path = (source.parent / rel).resolve()
         if not path.is_file():
@@ -306,34 +346,47 @@ def _world(t: Table, mode: str, source: Path, start, goal) -> World:
     t.finish()
     if random is not None:
         obstacles.extend(generate_obstacles(random, start, goal))
-    return World(keep_in=tuple(keep_in), keep_out=tuple(keep_out), obstacles=tuple(obstacles),
-                 random=random, zone_files=tuple(files))
+    return World(
+        keep_in=tuple(keep_in),
+        keep_out=tuple(keep_out),
+        obstacles=tuple(obstacles),
+        random=random,
+        zone_files=tuple(files),
+    )
 
 
 def _check_endpoints(s: Scenario, source: Path, dim: int) -> None:
     """Refuse a start or goal outside the keep-in, in an obstacle, or too fast."""
-    for key, p in (("start.position_m", s.start.position_m), ("goal.position_m",
-                                                              s.goal.position_m)):
+    for key, p in (
+        ("start.position_m", s.start.position_m),
+        ("goal.position_m", s.goal.position_m),
+    ):
         shown = [round(x, 6) for x in p[:dim]]
         if not s.world.point_in_keep_in(p):
-            raise ScenarioError(f"{source}: {key} must lie inside the keep-in zones, "
-                                f"got {shown}")
+            raise ScenarioError(f"{source}: {key} must lie inside the keep-in zones, got {shown}")
         blocker = s.world.point_blocked_by(p)
         if blocker is not None:
-            raise ScenarioError(f"{source}: {key} must be free, got {shown} inside "
-                                f"world.{blocker}")
+            raise ScenarioError(f"{source}: {key} must be free, got {shown} inside world.{blocker}")
         lo, hi = s.planner.bounds_min_m, s.planner.bounds_max_m
-        if lo is not None and hi is not None and not all(
-                a <= x <= b for a, b, x in zip(lo[:dim], hi[:dim], p[:dim], strict=True)):
-            raise ScenarioError(f"{source}: {key} must lie inside planner.bounds_min_m .. "
-                                f"bounds_max_m, got {shown}")
+        if (
+            lo is not None
+            and hi is not None
+            and not all(a <= x <= b for a, b, x in zip(lo[:dim], hi[:dim], p[:dim], strict=True))
+        ):
+            raise ScenarioError(
+                f"{source}: {key} must lie inside planner.bounds_min_m .. bounds_max_m, got {shown}"
+            )
     speed = math.sqrt(sum(v * v for v in s.start.velocity_mps))
     lim: Limits = s.limits
     if speed > lim.velocity_mps:
-        raise ScenarioError(f"{source}: start.velocity_mps must have a norm <= "
-                            f"limits.velocity_mps = {lim.velocity_mps:g}, got {speed:g}")
+        raise ScenarioError(
+            f"{source}: start.velocity_mps must have a norm <= "
+            f"limits.velocity_mps = {lim.velocity_mps:g}, got {speed:g}"
+        )
     rate = math.sqrt(sum(w * w for w in s.start.angular_velocity_body_radps))
     if rate > lim.angular_rate_radps:
-        raise ScenarioError(f"{source}: start.angular_velocity_body_radps must have a norm <= "
-                            f"limits.angular_rate_radps = {lim.angular_rate_radps:g}, "
-                            f"got {rate:g}")
+        raise ScenarioError(
+            f"{source}: start.angular_velocity_body_radps must have a norm <= "
+            f"limits.angular_rate_radps = {lim.angular_rate_radps:g}, "
+            f"got {rate:g}"
+        )

@@ -43,8 +43,13 @@ def generate_obstacles(spec: RandomObstacles, start_m: Vec3, goal_m: Vec3) -> tu
     ys = np.arange(lo[1] + _GRID_M / 2, hi[1], _GRID_M)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     ends = [np.asarray(start_m[:2], dtype=float), np.asarray(goal_m[:2], dtype=float)]
-    end_cells = [(min(len(xs) - 1, max(0, int((p[0] - lo[0]) / _GRID_M))),
-                  min(len(ys) - 1, max(0, int((p[1] - lo[1]) / _GRID_M)))) for p in ends]
+    end_cells = [
+        (
+            min(len(xs) - 1, max(0, int((p[0] - lo[0]) / _GRID_M))),
+            min(len(ys) - 1, max(0, int((p[1] - lo[1]) / _GRID_M))),
+        )
+        for p in ends
+    ]
     obstacles: tuple[Obstacle, ...] = ()
     for _ in range(_MAX_WORLDS):
         obstacles, corridor_blocked = _draw(spec, rng, gx, gy, ends)
@@ -55,8 +60,13 @@ def generate_obstacles(spec: RandomObstacles, start_m: Vec3, goal_m: Vec3) -> tu
     return obstacles
 
 
-def _draw(spec: RandomObstacles, rng: np.random.Generator, gx: np.ndarray, gy: np.ndarray,
-          keep_free: list[np.ndarray]) -> tuple[tuple[Obstacle, ...], np.ndarray]:
+def _draw(
+    spec: RandomObstacles,
+    rng: np.random.Generator,
+    gx: np.ndarray,
+    gy: np.ndarray,
+    keep_free: list[np.ndarray],
+) -> tuple[tuple[Obstacle, ...], np.ndarray]:
     """One world: obstacles until the density is reached, and the corridor-test occupancy."""
     lo, hi = np.asarray(spec.region_min_m[:2]), np.asarray(spec.region_max_m[:2])
     covered = np.zeros(gx.shape, dtype=bool)
@@ -81,17 +91,25 @@ def _draw(spec: RandomObstacles, rng: np.random.Generator, gx: np.ndarray, gy: n
         c3 = (float(center[0]), float(center[1]), 0.0)
         name = f"clutter{len(obstacles)}"
         if shape == "box":
-            obs: Obstacle = BoxObstacle(center_m=c3, rpy_rad=(0.0, 0.0, yaw),
-                                        size_m=(2 * radius, 2 * radius, OBSTACLE_HEIGHT_M),
-                                        name=name)
+            obs: Obstacle = BoxObstacle(
+                center_m=c3,
+                rpy_rad=(0.0, 0.0, yaw),
+                size_m=(2 * radius, 2 * radius, OBSTACLE_HEIGHT_M),
+                name=name,
+            )
             cy, sy = np.cos(yaw), np.sin(yaw)
             dx, dy = gx - center[0], gy - center[1]
             lx, ly = np.abs(cy * dx + sy * dy), np.abs(-sy * dx + cy * dy)
             ex, ey = np.maximum(lx - radius, 0.0), np.maximum(ly - radius, 0.0)
             dist2 = ex**2 + ey**2
         else:
-            obs = CylinderObstacle(center_m=c3, rpy_rad=(0.0, 0.0, 0.0), radius_m=radius,
-                                   length_m=OBSTACLE_HEIGHT_M, name=name)
+            obs = CylinderObstacle(
+                center_m=c3,
+                rpy_rad=(0.0, 0.0, 0.0),
+                radius_m=radius,
+                length_m=OBSTACLE_HEIGHT_M,
+                name=name,
+            )
             dist2 = np.maximum(np.hypot(gx - center[0], gy - center[1]) - radius, 0.0) ** 2
         covered |= dist2 <= grow**2
         wide |= dist2 <= grow_wide**2

@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from rattle6d.model.spec import Mode, RobotSpec
+from rattle6d.model.mode import ModeSpec
+from rattle6d.model.spec import RobotSpec
 from rattle6d.scenario.settings import (
     ControllerSettings,
     EstimatorSettings,
@@ -79,7 +80,7 @@ class Scenario:
     """
 
     name: str
-    mode: Mode
+    mode: ModeSpec
     robot: RobotSpec
     start: StartState
     goal: Goal
@@ -97,7 +98,7 @@ class Scenario:
     @property
     def translational_dim(self) -> int:
         """Number of translational degrees of freedom planned (2 granite, 3 ISS)."""
-        return 2 if self.mode == "granite" else 3
+        return self.mode.n_lin
 
     @property
     def initial_mass_kg(self) -> float | None:

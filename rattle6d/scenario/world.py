@@ -20,13 +20,21 @@ Vec3 = tuple[float, float, float]
 def rotation_from_rpy(rpy_rad: Vec3) -> np.ndarray:
     """Rotation matrix ``Rz(yaw) Ry(pitch) Rx(roll)`` of roll-pitch-yaw angles [rad]."""
     r, p, y = rpy_rad
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), \
-        math.sin(y)
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
 
 
 @dataclass(frozen=True)
@@ -44,8 +52,10 @@ class AlignedBox:
     @classmethod
     def from_corners(cls, a: Vec3, b: Vec3) -> AlignedBox:
         """Box spanned by two opposite corners given in any order (NASA zone files)."""
-        return cls(tuple(min(x, y) for x, y in zip(a, b, strict=True)),  # type: ignore[arg-type]
-                   tuple(max(x, y) for x, y in zip(a, b, strict=True)))
+        return cls(
+            tuple(min(x, y) for x, y in zip(a, b, strict=True)),  # type: ignore[arg-type]
+            tuple(max(x, y) for x, y in zip(a, b, strict=True)),
+        )
 
     def contains(self, points_m: np.ndarray) -> np.ndarray:
         """Whether each point (rows of an ``(n, 3)`` array) lies in the closed box."""
@@ -158,8 +168,9 @@ class CylinderObstacle(_PosedShape):
     def contains(self, points_m: np.ndarray) -> np.ndarray:
         """Whether each point lies inside the (closed) cylinder."""
         q = self._local(points_m)
-        return (q[:, 0] ** 2 + q[:, 1] ** 2 <= self.radius_m**2) & \
-            (np.abs(q[:, 2]) <= 0.5 * self.length_m)
+        return (q[:, 0] ** 2 + q[:, 1] ** 2 <= self.radius_m**2) & (
+            np.abs(q[:, 2]) <= 0.5 * self.length_m
+        )
 
 
 Obstacle = BoxObstacle | SphereObstacle | EllipsoidObstacle | CylinderObstacle

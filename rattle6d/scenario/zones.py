@@ -53,21 +53,34 @@ def load_zone_file(path: Path | str) -> ZoneFile:
         raise ScenarioError(f"{path}: zone file not found") from None
     except (OSError, json.JSONDecodeError) as err:
         raise ScenarioError(f"{path}: not a readable JSON zone file ({err})") from None
-    if not isinstance(data, dict) or not isinstance(data.get("sequence"), list) \
-            or not isinstance(data.get("safe"), bool):
-        raise ScenarioError(f"{path}: a zone file must hold 'sequence' (list of boxes) and "
-                            f"'safe' (true or false)")
+    if (
+        not isinstance(data, dict)
+        or not isinstance(data.get("sequence"), list)
+        or not isinstance(data.get("safe"), bool)
+    ):
+        raise ScenarioError(
+            f"{path}: a zone file must hold 'sequence' (list of boxes) and 'safe' (true or false)"
+        )
     boxes = []
     for i, entry in enumerate(data["sequence"]):
-        if not isinstance(entry, list) or len(entry) != 6 or not all(
+        if (
+            not isinstance(entry, list)
+            or len(entry) != 6
+            or not all(
                 isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-                for v in entry):
-            raise ScenarioError(f"{path}: sequence[{i}] must be 6 finite numbers "
-                                f"[x1, y1, z1, x2, y2, z2], got {entry!r}")
+                for v in entry
+            )
+        ):
+            raise ScenarioError(
+                f"{path}: sequence[{i}] must be 6 finite numbers "
+                f"[x1, y1, z1, x2, y2, z2], got {entry!r}"
+            )
         box = AlignedBox.from_corners(tuple(entry[:3]), tuple(entry[3:]))
         if min(box.size_m) <= 0.0:
-            raise ScenarioError(f"{path}: sequence[{i}] is a degenerate box (zero size), "
-                                f"got {entry!r}")
+            raise ScenarioError(
+                f"{path}: sequence[{i}] is a degenerate box (zero size), got {entry!r}"
+            )
         boxes.append(box)
-    return ZoneFile(path=path, name=str(data.get("name", "")), safe=data["safe"],
-                    boxes=tuple(boxes))
+    return ZoneFile(
+        path=path, name=str(data.get("name", "")), safe=data["safe"], boxes=tuple(boxes)
+    )

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.sim.settings import ActuatorSettings
 
 
-def wrench_limits(settings: ActuatorSettings, mode: str) -> np.ndarray:
+def wrench_limits(settings: ActuatorSettings, mode: ModeSpec) -> np.ndarray:
     """Per-axis bounds of the wrench vector of a mode (6 for ISS, fx, fy, tz on granite)."""
-    full = np.array([*settings.force_limit_body_N, *settings.torque_limit_body_Nm], dtype=float)
-    return full if mode == "iss" else full[[0, 1, 5]]
+    mode = mode_spec(mode)
+    return mode.wrench(settings.force_limit_body_N, settings.torque_limit_body_Nm)
 
 
 class Actuators:
@@ -22,12 +23,14 @@ class Actuators:
     :math:`u = u_l (1 + \sigma_m \epsilon_1) + \sigma_a \epsilon_2`.
     """
 
-    def __init__(self, settings: ActuatorSettings, mode: str, rng: np.random.Generator):
+    def __init__(self, settings: ActuatorSettings, mode: ModeSpec | str, rng: np.random.Generator):
+        mode = mode_spec(mode)
         self.settings = settings
         self.limits = wrench_limits(settings, mode)
         n = self.limits.shape[0]
-        add = np.array([settings.force_noise_std_N] * 3 + [settings.torque_noise_std_Nm] * 3)
-        self.additive_std = add if mode == "iss" else add[[0, 1, 5]]
+        self.additive_std = mode.axis_values(
+            settings.force_noise_std_N, settings.torque_noise_std_Nm
+        )
         self.rng = rng
         self.lagged = np.zeros(n)
         self.applied = np.zeros(n)

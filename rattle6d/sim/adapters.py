@@ -19,8 +19,11 @@ from rattle6d.sim.settings import (
 def _payload_spec(spec: RobotSpec, urdf: str, time_s: float) -> RobotSpec:
     """The spec after a payload event: ``urdf`` replaces the payload ('' releases it)."""
     if spec.payload is None and urdf:
-        return replace(spec, attachments=(*spec.attachments, _resolve(urdf, time_s)),
-                       payload=len(spec.attachments))  # fmt: skip
+        return replace(
+            spec,
+            attachments=(*spec.attachments, _resolve(urdf, time_s)),
+            payload=len(spec.attachments),
+        )
     own = tuple(p for i, p in enumerate(spec.attachments) if i != spec.payload)
     if not urdf:
         return replace(spec, attachments=own, payload=None)
@@ -46,7 +49,7 @@ def simulator_settings_from_scenario(section, limits, robot: RobotSpec) -> Simul
         limits: ``rattle6d.scenario.settings.Limits`` (actuator bounds).
         robot: The scenario's robot spec (payload events are relative to it).
     """
-    granite = robot.mode == "granite"
+    granite = robot.mode.planar
     changes = []
     spec = robot
     for event in sorted(section.payload_events, key=lambda e: e.time_s):

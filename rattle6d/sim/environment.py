@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.sim.settings import EnvironmentSettings
 
 #: Velocity below which Coulomb friction is smoothed (tanh-like) [m/s].
@@ -13,15 +14,18 @@ COULOMB_SMOOTHING_MPS = 1e-3
 class Environment:
     """Body wrench at CM0 from the environment, for one internal step."""
 
-    def __init__(self, settings: EnvironmentSettings, mode: str, rng: np.random.Generator):
+    def __init__(
+        self, settings: EnvironmentSettings, mode: ModeSpec | str, rng: np.random.Generator
+    ):
+        mode = mode_spec(mode)
         self.settings = settings
         self.mode = mode
         self.rng = rng
-        self.nv = 6 if mode == "iss" else 3
+        self.nv = mode.nv
         self.disturbance = np.zeros(self.nv)
-        std = np.array([settings.disturbance_force_std_N] * 3
-                       + [settings.disturbance_torque_std_Nm] * 3)  # fmt: skip
-        self.disturbance_std = std if mode == "iss" else std[[0, 1, 5]]
+        self.disturbance_std = mode.axis_values(
+            settings.disturbance_force_std_N, settings.disturbance_torque_std_Nm
+        )
 
     def reset(self) -> None:
         """Draw the disturbance from its stationary distribution."""
@@ -33,7 +37,7 @@ class Environment:
     def wrench(self, twist_body: np.ndarray, dt_s: float) -> np.ndarray:
         """Friction/drag opposing the twist plus the Gauss-Markov disturbance."""
         s = self.settings
-        n_lin = 3 if self.mode == "iss" else 2
+        n_lin = self.mode.n_lin
         lin = twist_body[:n_lin]
         ang = twist_body[n_lin:]
         speed = np.sqrt(lin @ lin + COULOMB_SMOOTHING_MPS**2)

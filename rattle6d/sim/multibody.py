@@ -22,15 +22,19 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from rattle6d.model.mode import ModeSpec
 from rattle6d.model.robot import Robot
 
 
-def _embed6(mode: str, vec3: np.ndarray) -> np.ndarray:
-    return vec3 if mode == "iss" else np.array([vec3[0], vec3[1], 0, 0, 0, vec3[2]])
+def _embed6(mode: ModeSpec, vec: np.ndarray) -> np.ndarray:
+    """A mode's twist / wrench as the spatial 6-vector (zeros off the plane)."""
+    out = np.zeros(6)
+    out[list(mode.wrench_axes)] = vec
+    return out
 
 
-def _restrict(mode: str, vec6: np.ndarray) -> np.ndarray:
-    return vec6 if mode == "iss" else vec6[[0, 1, 5]]
+def _restrict(mode: ModeSpec, vec6: np.ndarray) -> np.ndarray:
+    return vec6[list(mode.wrench_axes)]
 
 
 class MultibodyPlant:
@@ -102,7 +106,7 @@ class MultibodyPlant:
 
     # ---- CM0 state conversions -----------------------------------------------------------
     def _root_pose(self, q: np.ndarray) -> pin.SE3:
-        if self.mode == "iss":
+        if not self.mode.planar:
             return pin.XYZQUATToSE3(q[:7])
         c, s = q[2], q[3]
         rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
@@ -112,12 +116,12 @@ class MultibodyPlant:
         """rattle6d state of CM0 (``[p, q_xyzw, v, w]`` or ``[x, y, yaw, vx, vy, wz]``)."""
         pose = self._root_pose(q) * self.placement
         twist = self.placement.actInv(pin.Motion(_embed6(self.mode, v[: self.nv_root])))
-        if self.mode == "iss":
+        if not self.mode.planar:
             return np.concatenate([pin.SE3ToXYZQUAT(pose), twist.vector])
         rot = pose.rotation
         yaw = np.arctan2(rot[1, 0], rot[0, 0])
-        return np.array([pose.translation[0], pose.translation[1], yaw,
-                         twist.linear[0], twist.linear[1], twist.angular[2]])  # fmt: skip
+        t = pose.translation
+        return np.array([t[0], t[1], yaw, twist.linear[0], twist.linear[1], twist.angular[2]])
 
     def cm0_acceleration(self, a_root: np.ndarray) -> np.ndarray:
         """Body spatial acceleration of CM0 from the root's (same rigid body)."""
@@ -127,24 +131,23 @@ class MultibodyPlant:
     def from_cm0_state(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Full ``(q, v)`` with CM0 at state ``x``, arm at the grasp pose and at rest."""
         x = np.asarray(x, dtype=float)
-        if self.mode == "iss":
-            xyzquat = x[:7].copy()
-            xyzquat[3:] /= np.linalg.norm(xyzquat[3:])
-            pose_cm0 = pin.XYZQUATToSE3(xyzquat)
-            twist_cm0 = x[7:13]
-        else:
+        if self.mode.planar:
             c, s = np.cos(x[2]), np.sin(x[2])
             rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
             pose_cm0 = pin.SE3(rot, np.array([x[0], x[1], 0.0]))
-            twist_cm0 = _embed6("granite", x[3:6])
+        else:
+            xyzquat = x[:7].copy()
+            xyzquat[3:] /= np.linalg.norm(xyzquat[3:])
+            pose_cm0 = pin.XYZQUATToSE3(xyzquat)
+        twist_cm0 = _embed6(self.mode, x[self.mode.twist])
         root_pose = pose_cm0 * self.placement.inverse()
         root_twist = _restrict(self.mode, self.placement.act(pin.Motion(twist_cm0)).vector)
         q = self.q_ref.copy()
         v = np.zeros(self.model.nv)
-        if self.mode == "iss":
-            q[:7] = pin.SE3ToXYZQUAT(root_pose)
-        else:
+        if self.mode.planar:
             yaw = np.arctan2(root_pose.rotation[1, 0], root_pose.rotation[0, 0])
             q[:4] = [root_pose.translation[0], root_pose.translation[1], np.cos(yaw), np.sin(yaw)]
+        else:
+            q[:7] = pin.SE3ToXYZQUAT(root_pose)
         v[: self.nv_root] = root_twist
         return q, v

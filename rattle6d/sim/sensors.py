@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.sim.settings import SensorSettings
 
 
@@ -36,36 +37,32 @@ class Measurement:
 class LocalizationSensor:
     """Adds Gaussian noise to the true CM0 state; drops samples at random."""
 
-    def __init__(self, settings: SensorSettings, mode: str, rng: np.random.Generator):
+    def __init__(self, settings: SensorSettings, mode: ModeSpec | str, rng: np.random.Generator):
+        mode = mode_spec(mode)
         self.settings = settings
         self.mode = mode
         self.rng = rng
         # A separate stream for dropouts, so that turning them on keeps the noise draws.
         self.dropout_rng = np.random.default_rng(rng.integers(2**63))
-        s = settings
-        if mode == "iss":
-            self.twist_slice = slice(7, 13)
-            self.twist_std = np.array([s.velocity_noise_std_mps] * 3
-                                      + [s.angular_rate_noise_std_radps] * 3)  # fmt: skip
-        else:
-            self.twist_slice = slice(3, 6)
-            self.twist_std = np.array([s.velocity_noise_std_mps] * 2
-                                      + [s.angular_rate_noise_std_radps])  # fmt: skip
+        self.twist_slice = mode.twist
+        self.twist_std = mode.axis_values(
+            settings.velocity_noise_std_mps, settings.angular_rate_noise_std_radps
+        )
 
     def measure(self, time_s: float, x_true: np.ndarray) -> Measurement:
         """A sample of the true state ``x_true``."""
         s = self.settings
         lost = s.dropout_probability > 0 and self.dropout_rng.random() < s.dropout_probability
         x = np.array(x_true, dtype=float)
-        if self.mode == "iss":
+        if self.mode.planar:
+            x[0:2] += s.position_noise_std_m * self.rng.standard_normal(2)
+            x[2] += s.attitude_noise_std_rad * self.rng.standard_normal()
+        else:
             x[0:3] += s.position_noise_std_m * self.rng.standard_normal(3)
             dtheta = s.attitude_noise_std_rad * self.rng.standard_normal(3)
             quat = pin.Quaternion(x[6], x[3], x[4], x[5]) * pin.Quaternion(pin.exp3(dtheta))
             quat.normalize()
             x[3:7] = quat.coeffs()
-        else:
-            x[0:2] += s.position_noise_std_m * self.rng.standard_normal(2)
-            x[2] += s.attitude_noise_std_rad * self.rng.standard_normal()
         x[self.twist_slice] += self.twist_std * self.rng.standard_normal(self.twist_std.shape[0])
         if lost:
             x[:] = np.nan

@@ -1,4 +1,4 @@
-r"""The truth simulator that stands in for the robot (issue #4).
+r"""The truth simulator that stands in for the robot.
 
 Per internal step (``settings.rate_hz``): the commanded body wrench at CM0 goes
 through the actuator model (:mod:`~rattle6d.sim.actuators`), the environment
@@ -31,8 +31,6 @@ from rattle6d.sim.environment import Environment
 from rattle6d.sim.multibody import MultibodyPlant
 from rattle6d.sim.sensors import LocalizationSensor, Measurement
 from rattle6d.sim.settings import SimulatorSettings
-
-NX = {"iss": 13, "granite": 6}
 
 
 @dataclass(frozen=True)
@@ -70,8 +68,8 @@ class TruthSimulator:
         for change in sorted(self.settings.payload_changes, key=lambda c: c.time_s):
             if change.spec.mode != robot.mode:
                 raise ScenarioError(
-                    f"payload change at {change.time_s:g} s: mode {change.spec.mode!r} differs "
-                    f"from the robot's {robot.mode!r}"
+                    f"payload change at {change.time_s:g} s: mode {change.spec.mode.name!r} "
+                    f"differs from the robot's {robot.mode.name!r}"
                 )
             new = load_robot(change.spec)
             offset = new.placement_cm0_in_base.translation - robot.placement_cm0_in_base.translation
@@ -85,12 +83,15 @@ class TruthSimulator:
         freq, zeta = self.settings.arm_servo_frequency_hz, self.settings.arm_servo_damping_ratio
         self._plants = [MultibodyPlant(r, freq, zeta) for r in self._robots]
         seeds = np.random.SeedSequence(seed).spawn(3)
-        self.actuators = Actuators(self.settings.actuators, self.mode,
-                                   np.random.default_rng(seeds[0]))  # fmt: skip
-        self.environment = Environment(self.settings.environment, self.mode,
-                                       np.random.default_rng(seeds[1]))  # fmt: skip
-        self.sensor = LocalizationSensor(self.settings.sensors, self.mode,
-                                         np.random.default_rng(seeds[2]))  # fmt: skip
+        self.actuators = Actuators(
+            self.settings.actuators, self.mode, np.random.default_rng(seeds[0])
+        )
+        self.environment = Environment(
+            self.settings.environment, self.mode, np.random.default_rng(seeds[1])
+        )
+        self.sensor = LocalizationSensor(
+            self.settings.sensors, self.mode, np.random.default_rng(seeds[2])
+        )
         self.stats = SimulatorStats()
         self.events: list[PayloadChangeRecord] = []
         self._stage = 0
@@ -99,19 +100,19 @@ class TruthSimulator:
         self._wrench = np.zeros(self._plants[0].nv_root)
 
     def _rest_state(self) -> np.ndarray:
-        x = np.zeros(NX[self.mode])
-        if self.mode == "iss":
-            x[6] = 1.0
+        x = np.zeros(self.mode.nx)
+        if not self.mode.planar:
+            x[6] = 1.0  # identity quaternion
         return x
 
     # ---- public interface ---------------------------------------------------------------
     def reset(self, x0: np.ndarray, time_s: float = 0.0) -> None:
         """Place CM0 at state ``x0`` (arm at the grasp pose, at rest) at ``time_s``."""
         x0 = np.asarray(x0, dtype=float).ravel()
-        if x0.shape[0] != NX[self.mode] or not np.all(np.isfinite(x0)):
+        if x0.shape[0] != self.mode.nx or not np.all(np.isfinite(x0)):
             raise ScenarioError(
-                f"initial state must be {NX[self.mode]} finite numbers for mode "
-                f"{self.mode!r}, got {x0}"
+                f"initial state must be {self.mode.nx} finite numbers for mode "
+                f"{self.mode.name!r}, got {x0}"
             )
         self._k = round(time_s / self.dt_s)
         self._stage = sum(1 for k in self._change_steps if k <= self._k)
@@ -189,7 +190,7 @@ class TruthSimulator:
     def _internal_step(self, cmd: np.ndarray) -> None:
         plant = self.plant
         x = plant.cm0_state(self._q, self._v)
-        twist = x[7:13] if self.mode == "iss" else x[3:6]
+        twist = x[self.mode.twist]
         wrench = self.actuators.step(cmd, self.dt_s) + self.environment.wrench(twist, self.dt_s)
         root_force = plant.root_force_from_cm0(wrench)
         self._q, self._v = plant.step(self._q, self._v, root_force, self.dt_s)

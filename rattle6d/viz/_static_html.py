@@ -40,8 +40,11 @@ class RecordingWindow:
         kind, path = data["type"], data["path"]
         if kind == "delete":
             prefix = path.rstrip("/") + "/"
-            self.commands = {k: v for k, v in self.commands.items()
-                             if not (k[1] == path or k[1].startswith(prefix))}
+            self.commands = {
+                k: v
+                for k, v in self.commands.items()
+                if not (k[1] == path or k[1].startswith(prefix))
+            }
             return
         key = (kind, f"{path}#{data['property']}" if kind == "set_property" else path)
         self.commands[key] = umsgpack.packb(data)
@@ -63,8 +66,9 @@ class RecordingWindow:
             The HTML text.
         """
         js = VIEWER_JS.read_text(encoding="utf-8").replace("</script", "<\\/script")
-        blobs = ",\n".join(f'"{base64.b64encode(b).decode("ascii")}"'
-                           for b in self.commands.values())
+        blobs = ",\n".join(
+            f'"{base64.b64encode(b).decode("ascii")}"' for b in self.commands.values()
+        )
         info = json.dumps(manifest or {}, indent=1).replace("</", "<\\/")
         return f"""<!DOCTYPE html>
 <html>

@@ -89,8 +89,9 @@ def _box_corners(half: np.ndarray) -> np.ndarray:
 def _rims(radius: float, half_length: float) -> np.ndarray:
     a = np.linspace(0.0, 2 * math.pi, _N_ARC, endpoint=False)
     ring = np.column_stack([radius * np.cos(a), radius * np.sin(a)])
-    return np.vstack([np.column_stack([ring, np.full(_N_ARC, z)]) for z in (-half_length,
-                                                                            half_length)])
+    return np.vstack(
+        [np.column_stack([ring, np.full(_N_ARC, z)]) for z in (-half_length, half_length)]
+    )
 
 
 def _ellipse_xy(center: np.ndarray, rotation: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -132,13 +133,21 @@ def shape_points_local(geometry: coal.CollisionGeometry) -> np.ndarray:
     if isinstance(geometry, coal.Cylinder):
         return _rims(geometry.radius, geometry.halfLength)
     if isinstance(geometry, (coal.Sphere, coal.Ellipsoid)):
-        radii = (np.full(3, geometry.radius) if isinstance(geometry, coal.Sphere)
-                 else np.asarray(geometry.radii))
+        radii = (
+            np.full(3, geometry.radius)
+            if isinstance(geometry, coal.Sphere)
+            else np.asarray(geometry.radii)
+        )
         u = np.linspace(0, math.pi, 13)
         v = np.linspace(0, 2 * math.pi, _N_ARC, endpoint=False)
         uu, vv = np.meshgrid(u, v)
-        unit = np.column_stack([(np.sin(uu) * np.cos(vv)).ravel(),
-                                (np.sin(uu) * np.sin(vv)).ravel(), np.cos(uu).ravel()])
+        unit = np.column_stack(
+            [
+                (np.sin(uu) * np.cos(vv)).ravel(),
+                (np.sin(uu) * np.sin(vv)).ravel(),
+                np.cos(uu).ravel(),
+            ]
+        )
         return unit * radii
     geometry.computeLocalAABB()
     box = geometry.aabb_local
@@ -168,6 +177,5 @@ def robot_footprints_xy(robot, pose_world_body: np.ndarray) -> list[tuple[str, n
     out = []
     for part in robot.collision_parts:
         pose = pose_world_body @ part.placement_in_body
-        out.append((part.name, convex_hull_2d(_transform(shape_points_local(part.geometry),
-                                                         pose))))
+        out.append((part.name, convex_hull_2d(_transform(shape_points_local(part.geometry), pose))))
     return out

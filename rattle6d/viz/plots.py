@@ -94,8 +94,9 @@ def plot_estimates(log: RunLog, path: Path | str, title: str | None = None) -> P
         raise VizError("plot_estimates needs at least one estimated parameter, got none")
     ncols = min(p, 2 if p <= 4 else 4)
     nrows = math.ceil(p / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(4.2 * ncols, 2.7 * nrows), squeeze=False,
-                             sharex=True)
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=(4.2 * ncols, 2.7 * nrows), squeeze=False, sharex=True
+    )
     color = INFO_COLOR if log.info_aware else NOMINAL_COLOR
     kind = "information-aware" if log.info_aware else "nominal (gamma = 0)"
     swaps = _truth_changes(log.t_s, log.theta_true)
@@ -103,8 +104,9 @@ def plot_estimates(log: RunLog, path: Path | str, title: str | None = None) -> P
     for i, name in enumerate(log.param_names):
         ax = axes[i // ncols][i % ncols]
         est, std, truth = log.theta_est[:, i], log.theta_std[:, i], log.theta_true[:, i]
-        ax.fill_between(t, est - std, est + std, color=color, alpha=0.22, linewidth=0,
-                        label="1-sigma")
+        ax.fill_between(
+            t, est - std, est + std, color=color, alpha=0.22, linewidth=0, label="1-sigma"
+        )
         ax.plot(t, est, color=color, lw=1.4, label="estimate")
         ax.step(t, truth, where="post", color=TRUTH_COLOR, lw=1.1, ls="--", label="truth")
         for ts in swaps:
@@ -126,8 +128,9 @@ def plot_estimates(log: RunLog, path: Path | str, title: str | None = None) -> P
     return save_figure(fig, path)
 
 
-def plot_trajectory(log: RunLog, scenario, robot, path: Path | str,
-                    title: str | None = None) -> Path:
+def plot_trajectory(
+    log: RunLog, scenario, robot, path: Path | str, title: str | None = None
+) -> Path:
     """Paper Fig. "rattle demo": top view of world, plans, executed path and robot footprint.
 
     Args:
@@ -150,6 +153,7 @@ def plot_trajectory(log: RunLog, scenario, robot, path: Path | str,
 
 
 # -- comparison ---------------------------------------------------------------------------
+
 
 def _values(results: Sequence[dict[str, Any]], key: str, sub: str | None = None) -> np.ndarray:
     out = []
@@ -184,9 +188,12 @@ def _group_panel(ax, groups, ylabel: str, title_change: bool = True) -> None:
         ax.set_title(f"{100.0 * (means[0] / means[1] - 1.0):+.0f} % vs nominal", fontsize=9)
 
 
-def plot_comparison(results_info: Sequence[dict[str, Any]],
-                    results_nominal: Sequence[dict[str, Any]], path: Path | str,
-                    title: str | None = None) -> Path:
+def plot_comparison(
+    results_info: Sequence[dict[str, Any]],
+    results_nominal: Sequence[dict[str, Any]],
+    path: Path | str,
+    title: str | None = None,
+) -> Path:
     """Information-aware vs nominal runs: final std and error per parameter, time, fuel.
 
     Row 1 holds the final 1-sigma per parameter (the paper's variance-reduction
@@ -213,26 +220,40 @@ def plot_comparison(results_info: Sequence[dict[str, Any]],
     for r in (*results_info, *results_nominal):
         std = r.get("theta_std") if isinstance(r, dict) else None
         if not isinstance(std, dict):
-            raise VizError(f"each result must be a dict holding a dict 'theta_std', got "
-                           f"{type(std).__name__}")
+            raise VizError(
+                f"each result must be a dict holding a dict 'theta_std', got {type(std).__name__}"
+            )
         names += [n for n in std if n not in names]
     ncols = max(len(names), 2)
     fig, axes = plt.subplots(3, ncols, figsize=(2.5 * ncols + 0.6, 7.8), squeeze=False)
-    sets = (("info-aware", results_info, INFO_COLOR), ("nominal", results_nominal,
-                                                        NOMINAL_COLOR))
+    sets = (("info-aware", results_info, INFO_COLOR), ("nominal", results_nominal, NOMINAL_COLOR))
     for i, name in enumerate(names):
-        _group_panel(axes[0][i], [(lab, _values(rs, "theta_std", name), c)
-                                  for lab, rs, c in sets], parameter_label(name, "final std "))
-        _group_panel(axes[1][i], [(lab, np.abs(_values(rs, "theta_est", name)
-                                               - _values(rs, "theta_true", name)), c)
-                                  for lab, rs, c in sets], parameter_label(name, "final |error| "))
+        _group_panel(
+            axes[0][i],
+            [(lab, _values(rs, "theta_std", name), c) for lab, rs, c in sets],
+            parameter_label(name, "final std "),
+        )
+        _group_panel(
+            axes[1][i],
+            [
+                (lab, np.abs(_values(rs, "theta_est", name) - _values(rs, "theta_true", name)), c)
+                for lab, rs, c in sets
+            ],
+            parameter_label(name, "final |error| "),
+        )
     for j in range(len(names), ncols):
         axes[0][j].set_visible(False)
         axes[1][j].set_visible(False)
-    _group_panel(axes[2][0], [(lab, _values(rs, "time_to_goal_s"), c) for lab, rs, c in sets],
-                 "time to goal [s]")
-    _group_panel(axes[2][1], [(lab, _values(rs, "fuel_Ns"), c) for lab, rs, c in sets],
-                 "fuel (impulse) [N s]")
+    _group_panel(
+        axes[2][0],
+        [(lab, _values(rs, "time_to_goal_s"), c) for lab, rs, c in sets],
+        "time to goal [s]",
+    )
+    _group_panel(
+        axes[2][1],
+        [(lab, _values(rs, "fuel_Ns"), c) for lab, rs, c in sets],
+        "fuel (impulse) [N s]",
+    )
     for j in range(2, ncols):
         axes[2][j].set_visible(False)
     n_i, n_n = len(results_info), len(results_nominal)

@@ -25,8 +25,20 @@ INPUT_SIZES = {"iss": 6, "granite": 3}
 #: Bumped when the NPZ layout changes incompatibly.
 FORMAT_VERSION = 1
 
-_ARRAYS = ("t_s", "x_true", "x_meas", "u_cmd", "theta_true", "theta_est", "theta_std",
-           "global_plan_positions", "global_waypoints", "local_plans", "local_plan_t0_s", "gamma")
+_ARRAYS = (
+    "t_s",
+    "x_true",
+    "x_meas",
+    "u_cmd",
+    "theta_true",
+    "theta_est",
+    "theta_std",
+    "global_plan_positions",
+    "global_waypoints",
+    "local_plans",
+    "local_plan_t0_s",
+    "gamma",
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,6 +85,7 @@ class RunLog:
     gamma: np.ndarray
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "mode", getattr(self.mode, "name", self.mode))
         if self.mode not in STATE_SIZES:
             raise VizError(f"RunLog.mode must be one of {sorted(STATE_SIZES)}, got {self.mode!r}")
         names = tuple(str(n) for n in self.param_names)
@@ -93,8 +106,14 @@ class RunLog:
         nx, nu = STATE_SIZES[self.mode], INPUT_SIZES[self.mode]
         n_local = self.local_plans.shape[0] if self.local_plans.ndim == 3 else -1
         expected = {
-            "t_s": (k,), "x_true": (k, nx), "x_meas": (k, nx), "u_cmd": (k, nu),
-            "theta_true": (k, p), "theta_est": (k, p), "theta_std": (k, p), "gamma": (k,),
+            "t_s": (k,),
+            "x_true": (k, nx),
+            "x_meas": (k, nx),
+            "u_cmd": (k, nu),
+            "theta_true": (k, p),
+            "theta_est": (k, p),
+            "theta_std": (k, p),
+            "gamma": (k,),
             "local_plan_t0_s": (n_local,),
         }
         if k < 0:
@@ -102,15 +121,18 @@ class RunLog:
         for key, shape in expected.items():
             got = getattr(self, key).shape
             if got != shape:
-                raise VizError(f"RunLog.{key} must have shape {shape} for mode {self.mode!r} "
-                               f"(K={k}, P={p}), got {got}")
+                raise VizError(
+                    f"RunLog.{key} must have shape {shape} for mode {self.mode!r} "
+                    f"(K={k}, P={p}), got {got}"
+                )
         for key in ("global_plan_positions", "global_waypoints"):
             a = getattr(self, key)
             if a.ndim != 2 or a.shape[1] != 3:
                 raise VizError(f"RunLog.{key} must have shape (n, 3), got {a.shape}")
         if self.local_plans.ndim != 3 or self.local_plans.shape[2] != 3:
-            raise VizError(f"RunLog.local_plans must have shape (L, N+1, 3), "
-                           f"got {self.local_plans.shape}")
+            raise VizError(
+                f"RunLog.local_plans must have shape (L, N+1, 3), got {self.local_plans.shape}"
+            )
         if not np.all(np.isfinite(self.t_s)) or np.any(np.diff(self.t_s) < 0):
             raise VizError("RunLog.t_s must be finite and non-decreasing")
 
@@ -132,10 +154,14 @@ class RunLog:
     def final(self) -> dict[str, dict[str, float]]:
         """Final estimate, std and truth keyed by parameter name (summary.json shape)."""
         if len(self.t_s) == 0:
-            return {key: dict.fromkeys(self.param_names, float("nan"))
-                    for key in ("theta_est", "theta_std", "theta_true")}
-        return {key: dict(zip(self.param_names, map(float, getattr(self, key)[-1]), strict=True))
-                for key in ("theta_est", "theta_std", "theta_true")}
+            return {
+                key: dict.fromkeys(self.param_names, float("nan"))
+                for key in ("theta_est", "theta_std", "theta_true")
+            }
+        return {
+            key: dict(zip(self.param_names, map(float, getattr(self, key)[-1]), strict=True))
+            for key in ("theta_est", "theta_std", "theta_true")
+        }
 
     # -- files ---------------------------------------------------------------------------
 
@@ -150,7 +176,8 @@ class RunLog:
         """
         payload: dict[str, np.ndarray] = {key: getattr(self, key) for key in _ARRAYS}
         payload.update(
-            format_version=np.array(FORMAT_VERSION), mode=np.array(self.mode),
+            format_version=np.array(FORMAT_VERSION),
+            mode=np.array(self.mode),
             scenario_name=np.array(self.scenario_name),
             param_names=np.array(self.param_names, dtype=np.str_).reshape(-1),
             info_aware=np.array(self.info_aware),
@@ -181,14 +208,16 @@ class RunLog:
             raise VizError(f"{path}: not a run log NPZ file ({err})") from None
         version = int(arrays.get("format_version", -1))
         if version != FORMAT_VERSION:
-            raise VizError(f"{path}: run log format_version must be {FORMAT_VERSION}, "
-                           f"got {version}")
+            raise VizError(
+                f"{path}: run log format_version must be {FORMAT_VERSION}, got {version}"
+            )
         fields = [f.name for f in dataclasses.fields(cls)]
         missing = [f for f in fields if f not in arrays]
         if missing:
             raise VizError(f"{path}: run log lacks {', '.join(missing)}")
         return cls(
-            mode=str(arrays["mode"]), scenario_name=str(arrays["scenario_name"]),
+            mode=str(arrays["mode"]),
+            scenario_name=str(arrays["scenario_name"]),
             param_names=tuple(str(n) for n in arrays["param_names"]),
             info_aware=bool(arrays["info_aware"]),
             **{key: arrays[key] for key in _ARRAYS},

@@ -76,8 +76,9 @@ def _box_edges(size, color: int) -> mg.LineSegments:
     corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
     edges = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
     pts = np.array([corners[i] for e in edges for i in e], dtype=np.float32).T
-    return mg.LineSegments(mg.PointsGeometry(np.ascontiguousarray(pts)),
-                           mg.LineBasicMaterial(color=color))
+    return mg.LineSegments(
+        mg.PointsGeometry(np.ascontiguousarray(pts)), mg.LineBasicMaterial(color=color)
+    )
 
 
 def _coal_geometry(geometry: coal.CollisionGeometry):
@@ -97,8 +98,15 @@ def _coal_geometry(geometry: coal.CollisionGeometry):
 
 def _table_z_m(robot) -> float:
     """Lowest point of the robot at CM0 = origin: the granite table plane [m]."""
-    return min(float(((shape_points_local(p.geometry) @ p.placement_in_body[:3, :3].T)
-                      + p.placement_in_body[:3, 3])[:, 2].min()) for p in robot.collision_parts)
+    return min(
+        float(
+            (
+                (shape_points_local(p.geometry) @ p.placement_in_body[:3, :3].T)
+                + p.placement_in_body[:3, 3]
+            )[:, 2].min()
+        )
+        for p in robot.collision_parts
+    )
 
 
 def _draw_world(vis, scenario, z_table: float | None) -> None:
@@ -109,14 +117,17 @@ def _draw_world(vis, scenario, z_table: float | None) -> None:
             lo[2], hi[2] = z_table - 0.03, z_table
         size, center = hi - lo, 0.5 * (lo + hi)
         node = vis[f"world/keep_in/{i}"]
-        node["faces"].set_object(mg.Box(size.tolist()), mg.MeshLambertMaterial(
-            color=0x9fb7d0, opacity=0.6 if z_table is not None else 0.08))
-        node["edges"].set_object(_box_edges(size, 0x355d8a))
+        node["faces"].set_object(
+            mg.Box(size.tolist()),
+            mg.MeshLambertMaterial(color=0x9FB7D0, opacity=0.6 if z_table is not None else 0.08),
+        )
+        node["edges"].set_object(_box_edges(size, 0x355D8A))
         node.set_transform(_pose(np.eye(3), center))
     for i, box in enumerate(world.keep_out):
         b = _clip_granite(box, z_table, 0.05)
         vis[f"world/keep_out/{i}"].set_object(
-            mg.Box(list(b.size_m)), mg.MeshLambertMaterial(color=0x777777, opacity=0.5))
+            mg.Box(list(b.size_m)), mg.MeshLambertMaterial(color=0x777777, opacity=0.5)
+        )
         vis[f"world/keep_out/{i}"].set_transform(_pose(np.eye(3), b.center_m))
     used: set[str] = set()
     for i, obs in enumerate(world.obstacles):
@@ -148,20 +159,21 @@ def _draw_world(vis, scenario, z_table: float | None) -> None:
         else:  # pragma: no cover - World only holds the four types
             continue
         node = vis[f"world/obstacles/{name}"]
-        node.set_object(geom, mg.MeshLambertMaterial(color=0xcc3333))
+        node.set_object(geom, mg.MeshLambertMaterial(color=0xCC3333))
         node.set_transform(pose @ intrinsic)
 
 
 def _clip_granite(box: AlignedBox, z_table: float | None, height_m: float) -> AlignedBox:
     if z_table is None:
         return box
-    return AlignedBox((box.min_m[0], box.min_m[1], z_table),
-                      (box.max_m[0], box.max_m[1], z_table + height_m))
+    return AlignedBox(
+        (box.min_m[0], box.min_m[1], z_table), (box.max_m[0], box.max_m[1], z_table + height_m)
+    )
 
 
 def _draw_plans(vis, log: RunLog, scenario) -> None:
     if len(log.global_plan_positions) >= 2:
-        vis["plans/global"].set_object(_line(log.global_plan_positions, 0x22aa22))
+        vis["plans/global"].set_object(_line(log.global_plan_positions, 0x22AA22))
     if len(log.global_waypoints):
         wp = np.ascontiguousarray(log.global_waypoints.T.astype(np.float32))
         colors = np.tile(np.array([[0.1], [0.6], [0.1]], dtype=np.float32), (1, wp.shape[1]))
@@ -169,14 +181,15 @@ def _draw_plans(vis, log: RunLog, scenario) -> None:
     for i, plan in enumerate(log.local_plans):
         ok = np.all(np.isfinite(plan), axis=1)
         if ok.sum() >= 2:
-            vis[f"plans/local/{i:03d}"].set_object(_line(plan[ok], 0xdd4444))
+            vis[f"plans/local/{i:03d}"].set_object(_line(plan[ok], 0xDD4444))
     executed = log.positions_true_m[log.valid_rows]
     if len(executed) >= 2:
-        vis["trajectory/executed"].set_object(_line(executed, 0x1f4fbf))
-    vis["markers/start"].set_object(mg.Sphere(0.03), mg.MeshLambertMaterial(color=0xffcc00))
+        vis["trajectory/executed"].set_object(_line(executed, 0x1F4FBF))
+    vis["markers/start"].set_object(mg.Sphere(0.03), mg.MeshLambertMaterial(color=0xFFCC00))
     vis["markers/start"].set_transform(_pose(np.eye(3), scenario.start.position_m))
-    vis["markers/goal"].set_object(mg.Sphere(scenario.goal.tolerance_m),
-                                   mg.MeshLambertMaterial(color=0x22aa22, opacity=0.35))
+    vis["markers/goal"].set_object(
+        mg.Sphere(scenario.goal.tolerance_m), mg.MeshLambertMaterial(color=0x22AA22, opacity=0.35)
+    )
     vis["markers/goal"].set_transform(_pose(np.eye(3), scenario.goal.position_m))
 
 
@@ -184,7 +197,7 @@ def _draw_robot(vis, robot) -> None:
     payload = payload_part_names(robot)
     for part in robot.collision_parts:
         geom, intrinsic = _coal_geometry(part.geometry)
-        color = 0xff8c1a if part.name in payload else 0xb8bec6
+        color = 0xFF8C1A if part.name in payload else 0xB8BEC6
         node = vis[f"robot/{part.name}"]
         node.set_object(geom, mg.MeshLambertMaterial(color=color))
         node.set_transform(part.placement_in_body @ intrinsic)
@@ -205,9 +218,14 @@ def _set_view(vis, log: RunLog, scenario, robot, z_table: float | None) -> None:
         extent = float(np.max(hi - lo))
     else:
         vis["/Axes"].set_property("visible", False)
-        pts = np.vstack([log.positions_true_m, log.global_plan_positions.reshape(-1, 3),
-                         np.atleast_2d(scenario.start.position_m),
-                         np.atleast_2d(scenario.goal.position_m)])
+        pts = np.vstack(
+            [
+                log.positions_true_m,
+                log.global_plan_positions.reshape(-1, 3),
+                np.atleast_2d(scenario.start.position_m),
+                np.atleast_2d(scenario.goal.position_m),
+            ]
+        )
         pts = pts[np.all(np.isfinite(pts), axis=1)]
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         center = 0.5 * (lo + hi)
@@ -217,7 +235,8 @@ def _set_view(vis, log: RunLog, scenario, robot, z_table: float | None) -> None:
     offset = 1.3 * max(extent, 0.5) * np.array([-0.45, -0.8, 0.75])
     # The camera object lives in meshcat's y-up "rotated" frame: world (x, y, z) = (x, -z, y).
     vis["/Cameras/default/rotated/<object>"].set_property(
-        "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
+        "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
+    )
 
 
 def _frame_indices(t_s: np.ndarray, max_frames: int) -> np.ndarray:
@@ -227,9 +246,16 @@ def _frame_indices(t_s: np.ndarray, max_frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, k - 1, max_frames).round().astype(int))
 
 
-def build_scene(vis: meshcat.Visualizer, log: RunLog, scenario, robot, *,
-                max_frames: int = MAX_FRAMES, playback_speed: float = 1.0,
-                fps: int = 30) -> SceneSummary:
+def build_scene(
+    vis: meshcat.Visualizer,
+    log: RunLog,
+    scenario,
+    robot,
+    *,
+    max_frames: int = MAX_FRAMES,
+    playback_speed: float = 1.0,
+    fps: int = 30,
+) -> SceneSummary:
     """Fill a meshcat visualizer with the replay of a run.
 
     Args:
@@ -245,8 +271,9 @@ def build_scene(vis: meshcat.Visualizer, log: RunLog, scenario, robot, *,
         What was drawn.
     """
     if not playback_speed > 0 or max_frames < 2:
-        raise VizError(f"playback_speed must be > 0 and max_frames >= 2, got "
-                       f"{playback_speed}, {max_frames}")
+        raise VizError(
+            f"playback_speed must be > 0 and max_frames >= 2, got {playback_speed}, {max_frames}"
+        )
     z_table = _table_z_m(robot) if log.mode == "granite" else None
     window = vis.window
     before = set(window.paths) if isinstance(window, RecordingWindow) else set()
@@ -273,13 +300,23 @@ def build_scene(vis: meshcat.Visualizer, log: RunLog, scenario, robot, *,
                 f["robot"].set_transform(pose)
             last = frame
         vis.set_animation(anim, play=True, repetitions=1)
-    paths = tuple(p for p in window.paths if p not in before) \
-        if isinstance(window, RecordingWindow) else ()
+    paths = (
+        tuple(p for p in window.paths if p not in before)
+        if isinstance(window, RecordingWindow)
+        else ()
+    )
     return SceneSummary(paths, len(idx), float(t_rel[-1]))
 
 
-def build_scene_html(log: RunLog, scenario, robot, path: Path | str, *,
-                     max_frames: int = MAX_FRAMES, playback_speed: float = 1.0) -> Path:
+def build_scene_html(
+    log: RunLog,
+    scenario,
+    robot,
+    path: Path | str,
+    *,
+    max_frames: int = MAX_FRAMES,
+    playback_speed: float = 1.0,
+) -> Path:
     """Write a standalone meshcat replay page (inline JS, no server, no network).
 
     Args:
@@ -295,12 +332,16 @@ def build_scene_html(log: RunLog, scenario, robot, path: Path | str, *,
     """
     window = RecordingWindow()
     vis = meshcat.Visualizer(window=window)
-    summary = build_scene(vis, log, scenario, robot, max_frames=max_frames,
-                          playback_speed=playback_speed)
+    summary = build_scene(
+        vis, log, scenario, robot, max_frames=max_frames, playback_speed=playback_speed
+    )
     manifest = {
-        "scenario": log.scenario_name, "mode": log.mode, "info_aware": log.info_aware,
-        "n_frames": summary.n_frames, "duration_s": summary.duration_s,
-        "playback_speed": playback_speed, "objects": list(summary.paths),
+        "scenario": log.scenario_name,
+        "mode": log.mode,
+        "info_aware": log.info_aware,
+        "n_frames": summary.n_frames,
+        "duration_s": summary.duration_s,
+        "playback_speed": playback_speed,
+        "objects": list(summary.paths),
     }
-    return write_text_atomic(path, window.html(f"rattle6d replay: {log.scenario_name}",
-                                               manifest))
+    return write_text_atomic(path, window.html(f"rattle6d replay: {log.scenario_name}", manifest))

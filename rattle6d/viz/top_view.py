@@ -28,10 +28,12 @@ VIEW_MARGIN_M = 0.5
 
 def _view_box(log: RunLog, scenario, robot_radius_m: float) -> tuple[np.ndarray, np.ndarray]:
     """x-y window: the moving area plus a margin, clipped to the keep-in bounds."""
-    pts = [log.positions_true_m[:, :2], np.atleast_2d(scenario.start.position_m)[:, :2],
-           np.atleast_2d(scenario.goal.position_m)[:, :2]]
-    for arr in (log.global_plan_positions, log.global_waypoints,
-                log.local_plans.reshape(-1, 3)):
+    pts = [
+        log.positions_true_m[:, :2],
+        np.atleast_2d(scenario.start.position_m)[:, :2],
+        np.atleast_2d(scenario.goal.position_m)[:, :2],
+    ]
+    for arr in (log.global_plan_positions, log.global_waypoints, log.local_plans.reshape(-1, 3)):
         if arr.size:
             pts.append(arr[:, :2])
     allp = np.vstack(pts)
@@ -61,13 +63,17 @@ def _obstacle_z_range(obs) -> tuple[float, float]:
         sigma = obs.rotation @ np.diag(np.asarray(obs.radii_m) ** 2) @ obs.rotation.T
         r = float(np.sqrt(sigma[2, 2]))
         return obs.center_m[2] - r, obs.center_m[2] + r
-    r = float(np.linalg.norm(np.asarray(getattr(obs, "size_m", (0, 0, 0))) / 2)) \
-        if isinstance(obs, BoxObstacle) else float(np.hypot(obs.radius_m, obs.length_m / 2))
+    r = (
+        float(np.linalg.norm(np.asarray(getattr(obs, "size_m", (0, 0, 0))) / 2))
+        if isinstance(obs, BoxObstacle)
+        else float(np.hypot(obs.radius_m, obs.length_m / 2))
+    )
     return obs.center_m[2] - r, obs.center_m[2] + r
 
 
-def draw_world(ax, scenario, lo: np.ndarray, hi: np.ndarray,
-               z_band_m: tuple[float, float] | None = None) -> None:
+def draw_world(
+    ax, scenario, lo: np.ndarray, hi: np.ndarray, z_band_m: tuple[float, float] | None = None
+) -> None:
     """Keep-in boxes as outlines, keep-out boxes and obstacles filled (x-y footprints).
 
     Args:
@@ -83,19 +89,50 @@ def draw_world(ax, scenario, lo: np.ndarray, hi: np.ndarray,
     keep_out = [b for b in world.keep_out if _z_overlaps(b.min_m[2], b.max_m[2], z_band_m)]
     for i, box in enumerate(keep_in):
         (x0, y0), (x1, y1) = box.min_m[:2], box.max_m[:2]
-        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="0.25", lw=1.2,
-                               label="keep-in" if i == 0 else None, zorder=1))
+        ax.add_patch(
+            Rectangle(
+                (x0, y0),
+                x1 - x0,
+                y1 - y0,
+                fill=False,
+                ec="0.25",
+                lw=1.2,
+                label="keep-in" if i == 0 else None,
+                zorder=1,
+            )
+        )
     for i, box in enumerate(keep_out):
         (x0, y0), (x1, y1) = box.min_m[:2], box.max_m[:2]
-        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fc="0.55", ec="0.3", alpha=0.6,
-                               hatch="//", label="keep-out" if i == 0 else None, zorder=2))
+        ax.add_patch(
+            Rectangle(
+                (x0, y0),
+                x1 - x0,
+                y1 - y0,
+                fc="0.55",
+                ec="0.3",
+                alpha=0.6,
+                hatch="//",
+                label="keep-out" if i == 0 else None,
+                zorder=2,
+            )
+        )
     labelled = False
     for obs in world.obstacles:
         poly = obstacle_footprint_xy(obs)
         if not _in_view(poly, lo, hi) or not _z_overlaps(*_obstacle_z_range(obs), z_band_m):
             continue
-        ax.add_patch(Polygon(poly, closed=True, fc=OBSTACLE_COLOR, ec="darkred", alpha=0.55,
-                             lw=0.8, label=None if labelled else "obstacle", zorder=2))
+        ax.add_patch(
+            Polygon(
+                poly,
+                closed=True,
+                fc=OBSTACLE_COLOR,
+                ec="darkred",
+                alpha=0.55,
+                lw=0.8,
+                label=None if labelled else "obstacle",
+                zorder=2,
+            )
+        )
         labelled = True
 
 
@@ -111,11 +148,20 @@ def draw_robot(ax, robot, pose: np.ndarray, label: str | None, alpha: float) -> 
             lab, first_payload = f"payload ({label})", False
         elif label is not None and not is_payload and first_robot:
             lab, first_robot = f"robot ({label})", False
-        ax.add_patch(Polygon(poly, closed=True, fc=color, ec="k", lw=0.6, alpha=alpha,
-                             label=lab, zorder=2.5))
+        ax.add_patch(
+            Polygon(poly, closed=True, fc=color, ec="k", lw=0.6, alpha=alpha, label=lab, zorder=2.5)
+        )
     heading = pose[:2, 0] * 0.15
-    ax.arrow(pose[0, 3], pose[1, 3], heading[0], heading[1], width=0.006, color="k", zorder=2.6,
-             length_includes_head=True)
+    ax.arrow(
+        pose[0, 3],
+        pose[1, 3],
+        heading[0],
+        heading[1],
+        width=0.006,
+        color="k",
+        zorder=2.6,
+        length_includes_head=True,
+    )
 
 
 def draw_top_view(ax, log: RunLog, scenario, robot) -> None:
@@ -133,15 +179,31 @@ def draw_top_view(ax, log: RunLog, scenario, robot) -> None:
     band = None if log.mode == "granite" else (float(z.min()) - radius, float(z.max()) + radius)
     draw_world(ax, scenario, lo, hi, band)
     for i, plan in enumerate(log.local_plans):
-        ax.plot(plan[:, 0], plan[:, 1], color=LOCAL_COLOR, lw=0.7, alpha=0.55,
-                label="local plans" if i == 0 else None, zorder=3)
+        ax.plot(
+            plan[:, 0],
+            plan[:, 1],
+            color=LOCAL_COLOR,
+            lw=0.7,
+            alpha=0.55,
+            label="local plans" if i == 0 else None,
+            zorder=3,
+        )
     gp = log.global_plan_positions
     if len(gp):
         ax.plot(gp[:, 0], gp[:, 1], color=GLOBAL_COLOR, lw=2.0, label="global plan", zorder=3)
     wp = log.global_waypoints
     if len(wp):
-        ax.plot(wp[:, 0], wp[:, 1], "o", color=GLOBAL_COLOR, mec="k", ms=4.5, mew=0.5,
-                label="waypoints", zorder=4)
+        ax.plot(
+            wp[:, 0],
+            wp[:, 1],
+            "o",
+            color=GLOBAL_COLOR,
+            mec="k",
+            ms=4.5,
+            mew=0.5,
+            label="waypoints",
+            zorder=4,
+        )
     pos = log.positions_true_m
     ax.plot(pos[:, 0], pos[:, 1], color=PATH_COLOR, lw=1.6, label="executed", zorder=4)
     valid = np.flatnonzero(log.valid_rows)
@@ -150,11 +212,28 @@ def draw_top_view(ax, log: RunLog, scenario, robot) -> None:
         draw_robot(ax, robot, poses[0], "start", 0.35)
         draw_robot(ax, robot, poses[1], "end", 0.7)
     goal = scenario.goal
-    ax.add_patch(Circle(goal.position_m[:2], goal.tolerance_m, fill=False, ec="k", ls="--",
-                        lw=1.2, zorder=6, label="goal region"))
+    ax.add_patch(
+        Circle(
+            goal.position_m[:2],
+            goal.tolerance_m,
+            fill=False,
+            ec="k",
+            ls="--",
+            lw=1.2,
+            zorder=6,
+            label="goal region",
+        )
+    )
     ax.plot(*goal.position_m[:2], "*", color="k", ms=10, zorder=7)
-    ax.plot(*scenario.start.position_m[:2], "o", color=START_COLOR, mec="k", ms=9, zorder=7,
-            label="start")
+    ax.plot(
+        *scenario.start.position_m[:2],
+        "o",
+        color=START_COLOR,
+        mec="k",
+        ms=9,
+        zorder=7,
+        label="start",
+    )
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")

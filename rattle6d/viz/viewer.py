@@ -71,8 +71,9 @@ class ReplayServer:
         self.close()
 
 
-def serve_replay(run_dir: Path | str, scenario, robot, open_browser: bool = False,
-                 playback_speed: float = 1.0) -> ReplayServer:
+def serve_replay(
+    run_dir: Path | str, scenario, robot, open_browser: bool = False, playback_speed: float = 1.0
+) -> ReplayServer:
     """Load ``log.npz`` of a run folder and show it in a new local meshcat server.
 
     Args:
@@ -90,9 +91,11 @@ def serve_replay(run_dir: Path | str, scenario, robot, open_browser: bool = Fals
             the scenario's mode.
     """
     log = RunLog.load_npz(Path(run_dir) / LOG_NAME)
-    if log.mode != scenario.mode:
-        raise VizError(f"{run_dir}: log mode {log.mode!r} does not match the scenario's mode "
-                       f"{scenario.mode!r}")
+    if log.mode != scenario.mode.name:
+        raise VizError(
+            f"{run_dir}: log mode {log.mode!r} does not match the scenario's mode "
+            f"{scenario.mode.name!r}"
+        )
     vis = meshcat.Visualizer()
     try:
         summary = build_scene(vis, log, scenario, robot, playback_speed=playback_speed)

@@ -34,12 +34,25 @@ BIG = AlignedBox((-5.0, -5.0, -5.0), (5.0, 5.0, 5.0))
 REGION = AlignedBox((-3.0, -3.0, -1.0), (3.0, 3.0, 1.0))
 
 
-def make_world(obstacles=(), keep_in=(BIG,), keep_out=(), parts=None, policy="fixed",
-               mode="iss", margin=0.0, region=REGION, rotation=None):
+def make_world(
+    obstacles=(),
+    keep_in=(BIG,),
+    keep_out=(),
+    parts=None,
+    policy="fixed",
+    mode="iss",
+    margin=0.0,
+    region=REGION,
+    rotation=None,
+):
     parts = parts or cube_robot()
     vol = robot_volume(parts, mode, policy, margin, rotation)
-    return CollisionWorld(World(keep_in=tuple(keep_in), keep_out=tuple(keep_out),
-                                obstacles=tuple(obstacles)), vol, region, parts)
+    return CollisionWorld(
+        World(keep_in=tuple(keep_in), keep_out=tuple(keep_out), obstacles=tuple(obstacles)),
+        vol,
+        region,
+        parts,
+    )
 
 
 def test_box_vs_box_distance_and_penetration():
@@ -66,8 +79,7 @@ def test_sphere_obstacle_and_any_attitude_volume():
     # granite "any": a vertical cylinder of the cube's horizontal half diagonal
     wg = make_world([ball], policy="any", mode="granite")
     assert isinstance(wg.volume.shape, coal.Cylinder)
-    assert wg.distance_m(0.0, 0.0, 0.0) == pytest.approx(1.0 - 0.2 - math.sqrt(2) * 0.1,
-                                                         abs=1e-6)
+    assert wg.distance_m(0.0, 0.0, 0.0) == pytest.approx(1.0 - 0.2 - math.sqrt(2) * 0.1, abs=1e-6)
 
 
 def test_fixed_volume_follows_the_held_attitude():
@@ -94,19 +106,24 @@ def test_clearance_with_exact_parts_at_an_attitude():
 
 
 # L-shaped keep-in: A = [0, 2] x [0, 1], B = [1, 2] x [0, 3] (z in [-1, 1]).
-L_SHAPE = (AlignedBox((0.0, 0.0, -1.0), (2.0, 1.0, 1.0)),
-           AlignedBox((1.0, 0.0, -1.0), (2.0, 3.0, 1.0)))
+L_SHAPE = (
+    AlignedBox((0.0, 0.0, -1.0), (2.0, 1.0, 1.0)),
+    AlignedBox((1.0, 0.0, -1.0), (2.0, 3.0, 1.0)),
+)
 L_REGION = AlignedBox((0.0, 0.0, 0.0), (2.0, 3.0, 0.0))
 
 
-@pytest.mark.parametrize(("x", "y", "free", "distance"), [
-    (0.5, 0.5, True, 0.4),     # inside A, 0.4 from three walls
-    (1.5, 2.5, True, 0.4),     # inside B
-    (1.15, 1.15, True, 0.05),  # just inside B, near the inner corner
-    (0.95, 1.05, False, None),  # sticks out across the inner corner (outside the union)
-    (0.05, 0.5, False, None),  # crosses the x = 0 boundary
-    (1.5, 0.95, True, 0.4),    # across the A/B seam: inside the union, not in one box
-])
+@pytest.mark.parametrize(
+    ("x", "y", "free", "distance"),
+    [
+        (0.5, 0.5, True, 0.4),  # inside A, 0.4 from three walls
+        (1.5, 2.5, True, 0.4),  # inside B
+        (1.15, 1.15, True, 0.05),  # just inside B, near the inner corner
+        (0.95, 1.05, False, None),  # sticks out across the inner corner (outside the union)
+        (0.05, 0.5, False, None),  # crosses the x = 0 boundary
+        (1.5, 0.95, True, 0.4),  # across the A/B seam: inside the union, not in one box
+    ],
+)
 def test_inside_outside_the_keep_in_union(x, y, free, distance):
     w = make_world(keep_in=L_SHAPE, region=L_REGION)
     assert w.is_free(x, y, 0.0) is free
@@ -149,9 +166,14 @@ def test_complement_is_exact():
 
 def test_cached_answers_equal_exact_answers():
     rng = np.random.default_rng(0)
-    obstacles = [SphereObstacle(center_m=tuple(rng.uniform(-2, 2, 3) * [1, 1, 0.3]),
-                                rpy_rad=(0.0, 0.0, 0.0), radius_m=float(rng.uniform(0.1, 0.3)))
-                 for _ in range(12)]
+    obstacles = [
+        SphereObstacle(
+            center_m=tuple(rng.uniform(-2, 2, 3) * [1, 1, 0.3]),
+            rpy_rad=(0.0, 0.0, 0.0),
+            radius_m=float(rng.uniform(0.1, 0.3)),
+        )
+        for _ in range(12)
+    ]
     w = make_world(obstacles)
     exact = make_world(obstacles)
     p = np.zeros(3)

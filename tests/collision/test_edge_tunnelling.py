@@ -30,13 +30,15 @@ def thin_wall_world(robot_side: float = 0.02) -> CollisionWorld:
     wall = BoxObstacle(center_m=(0.5, 0.0, 0.0), rpy_rad=(0.0, 0.0, 0.0), size_m=(0.001, 4, 4))
     parts = (Part("cube", coal.Box(robot_side, robot_side, robot_side), np.eye(4)),)
     world = World(keep_in=(AlignedBox((-5, -5, -5), (5, 5, 5)),), obstacles=(wall,))
-    return CollisionWorld(world, robot_volume(parts, "iss", "fixed"),
-                          AlignedBox((-2, -2, -1), (2, 2, 1)), parts)
+    return CollisionWorld(
+        world, robot_volume(parts, "iss", "fixed"), AlignedBox((-2, -2, -1), (2, 2, 1)), parts
+    )
 
 
 def straight(v: float, a: float = 0.0, y: float = 0.0):
     def state_at(t: float):
         return (v * t + 0.5 * a * t * t, y, 0.0), abs(v + a * t)
+
     return state_at
 
 
@@ -59,6 +61,7 @@ def test_parallel_motion_is_free():
 
     def along(t):
         return (0.3, -1.0 + 0.2 * t, 0.0), 0.2
+
     assert is_motion_free(w, along, 10.0, 0.5, max_accel_mps2=0.0)
 
 

@@ -32,7 +32,7 @@ def run_closed_loop(mode, robot, dyn, model, steps, theta_schedule, seed=7):
     )
     sim = TruthSimulator(robot, seed=seed)
     offset = np.zeros(dyn.ndx)
-    offset[0], offset[dyn.layout.position.stop] = 0.03, 0.1  # x and first attitude axis
+    offset[0], offset[dyn.mode.position.stop] = 0.03, 0.1  # x and first attitude axis
     sim.reset(dyn.integrate(x_ref[0], offset))
     measured = sim.measure().state
     errors, commands, steps_out = [], [], []
@@ -57,7 +57,7 @@ def test_tracks_reference_with_20_percent_parameter_error(mode, dynamics, tracki
     assert all(s.ok for s in steps), ctl.stats.by_status
     assert np.all(np.abs(commands) <= ctl.u_max + 1e-12)  # input limits
     assert np.any(np.abs(commands) > 0.99 * ctl.u_max)  # ... and they were reached
-    lay = dyn.layout
+    lay = dyn.mode
     n_pos = lay.position.stop
     n_att = 3 if mode == "iss" else 1
     pos = np.linalg.norm(errors[:, :n_pos], axis=1)

@@ -14,7 +14,7 @@ DT = SHORT.dt_s
 
 def _problem(dyn, seed=0):
     rng = np.random.default_rng(seed)
-    if dyn.mode == "iss":
+    if dyn.mode.name == "iss":
         theta = np.array([15.27, 0.01, -0.02, 0.005, 0.3, 0.35, 0.28, 0.01, -0.005, 0.002])
         x0 = dyn.integrate(
             np.r_[0.1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0],

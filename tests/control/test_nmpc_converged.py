@@ -12,7 +12,7 @@ from rattle6d.control.converged import IpoptController
 
 def _problem(dyn, seed):
     rng = np.random.default_rng(seed)
-    if dyn.mode == "iss":
+    if dyn.mode.name == "iss":
         theta = np.array([15.27, 0.01, -0.02, 0.0, 0.3, 0.3, 0.3, 0, 0, 0])
         x0 = dyn.integrate(
             np.r_[0.1, 0, 0, 0, 0, 0, 1, np.zeros(6)],
@@ -22,7 +22,7 @@ def _problem(dyn, seed):
         theta = np.array([31.0, 0.01, -0.1, 1.0])
         x0 = np.r_[0.1, 0.2, 0.3, 0.01, 0.02, 0.05]
     n = SHORT.horizon_steps
-    scale = 0.03 if dyn.mode == "iss" else 0.005
+    scale = 0.03 if dyn.mode.name == "iss" else 0.005
     x_ref = np.array([dyn.integrate(x0, scale * rng.normal(size=dyn.ndx)) for _ in range(n + 1)])
     u_ref = 0.01 * rng.normal(size=(n, dyn.nu))
     return theta, x0, x_ref, u_ref

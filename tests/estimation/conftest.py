@@ -15,14 +15,15 @@ CONTROL_S = 0.096
 AMPLITUDE = {"granite": (0.3, 0.3, 0.03), "iss": (0.3, 0.3, 0.3, 0.03, 0.03, 0.03)}
 
 
-def run_ekf(robot, sim_settings, prior, duration_s, seed=0, base=None, ekf=None,
-            corrupt=None, log=False):
+def run_ekf(
+    robot, sim_settings, prior, duration_s, seed=0, base=None, ekf=None, corrupt=None, log=False
+):
     """Simulate ``duration_s`` of multisine excitation and filter it.
 
     ``corrupt(k, twist) -> twist`` may alter the k-th measurement.
     Returns (ekf, sim, log dict).
     """
-    mode = robot.mode
+    mode = robot.mode.name
     if ekf is None:
         settings = matched_to_simulator(sim_settings, base or EkfSettings(), mode=mode)
         ekf = ParameterEkf(mode, prior, settings)

@@ -21,8 +21,9 @@ def test_shipped_scenarios_build_simulator_and_filter():
         assert prior.mass_kg == sc.estimator.initial_guess["m"]
         settings = ekf_settings_from_scenario(sc.estimator, sim_settings, robot.mode)
         ekf = ParameterEkf(robot.mode, prior, settings)
-        assert ekf.names == tuple(n for n in ekf.coordinates.named_names
-                                  if n in sc.estimator.parameters)
+        assert ekf.names == tuple(
+            n for n in ekf.coordinates.named_names if n in sc.estimator.parameters
+        )
         sim = TruthSimulator(robot, sim_settings, seed=0)
         sim.reset(sim.state)
         ms = sim.step(np.zeros(ekf.nv), 0.1)

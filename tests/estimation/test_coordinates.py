@@ -4,19 +4,25 @@ import pytest
 
 from rattle6d.estimation.coordinates import ParameterCoordinates
 from rattle6d.exceptions import EstimationError
-from rattle6d.model.parameters import NAMES_6DOF, InertialParameters, check_physical
+from rattle6d.model.mode import NAMES_6DOF
+from rattle6d.model.parameters import InertialParameters, check_physical
 
 
 def test_round_trip_and_pi_map(iss_robot, granite_robot):
     for robot, names in ((iss_robot, NAMES_6DOF), (granite_robot, ("m", "cx", "cy", "Izz"))):
         c = ParameterCoordinates(robot.mode, names, robot.parameters)
         eta = c.from_parameters(robot.parameters)
-        expected = robot.parameters.named() if robot.mode == "iss" else robot.parameters.planar()
+        expected = (
+            robot.parameters.named() if robot.mode.name == "iss" else robot.parameters.planar()
+        )
         np.testing.assert_allclose(c.to_named(eta), expected, atol=1e-12)
         sym = ca.SX.sym("eta", c.size)
         pi_fn = ca.Function("pi", [sym], [c.to_pi_expr(sym)])
-        pi_ref = (robot.parameters.dynamic_parameters() if robot.mode == "iss"
-                  else robot.parameters.planar_dynamic_parameters())
+        pi_ref = (
+            robot.parameters.dynamic_parameters()
+            if robot.mode.name == "iss"
+            else robot.parameters.planar_dynamic_parameters()
+        )
         np.testing.assert_allclose(np.asarray(pi_fn(eta)).ravel(), pi_ref, atol=1e-12)
 
 

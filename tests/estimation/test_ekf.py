@@ -34,8 +34,9 @@ def test_iss_cargo_converges_on_truth_simulator(iss_robot, ekf_runner):
     ekf, _, _ = ekf_runner(iss_robot, SimulatorSettings(), prior, 60.0, seed=3)
     est = ekf.estimate().parameters
     assert abs(est.mass_kg / truth.mass_kg - 1) < 0.02
-    np.testing.assert_allclose(np.diag(est.inertia_com_kgm2), np.diag(truth.inertia_com_kgm2),
-                               rtol=0.05)
+    np.testing.assert_allclose(
+        np.diag(est.inertia_com_kgm2), np.diag(truth.inertia_com_kgm2), rtol=0.05
+    )
 
 
 def test_average_nees_is_consistent_over_20_seeds(granite_robot, ekf_runner):
@@ -47,7 +48,8 @@ def test_average_nees_is_consistent_over_20_seeds(granite_robot, ekf_runner):
         probe = ParameterEkf("granite", truth, base)
         rng = np.random.default_rng(1000 + seed)
         eta0 = probe.coordinates.from_parameters(truth) + np.linalg.cholesky(
-            probe.prior_covariance) @ rng.standard_normal(probe.np_)  # fmt: skip
+            probe.prior_covariance
+        ) @ rng.standard_normal(probe.np_)
         prior = probe.coordinates.to_parameters(eta0)
         ekf, _, _ = ekf_runner(granite_robot, settings, prior, 15.0, seed=seed, base=base)
         nees.append(ekf.nees(truth))
@@ -65,8 +67,9 @@ def test_nan_missing_and_dropouts_are_skipped(granite_robot, ekf_runner):
             twist[1] = np.nan
         return twist
 
-    ekf, _, _ = ekf_runner(granite_robot, settings, rough_prior(truth), 40.0, seed=2,
-                           corrupt=corrupt)
+    ekf, _, _ = ekf_runner(
+        granite_robot, settings, rough_prior(truth), 40.0, seed=2, corrupt=corrupt
+    )
     c = ekf.counters
     assert c.skipped_missing > 0.3 * (c.updates + c.skipped_missing)
     est = ekf.estimate().parameters
@@ -87,8 +90,15 @@ def test_outliers_are_gated_and_counted(granite_robot, ekf_runner):
             twist[0] += 0.5  # 500 sigma
         return twist
 
-    ekf, _, log = ekf_runner(granite_robot, SimulatorSettings(), rough_prior(truth), 40.0,
-                             seed=4, corrupt=corrupt, log=True)
+    ekf, _, log = ekf_runner(
+        granite_robot,
+        SimulatorSettings(),
+        rough_prior(truth),
+        40.0,
+        seed=4,
+        corrupt=corrupt,
+        log=True,
+    )
     n_outliers = len(range(25, len(log["status"]), 50))
     assert ekf.counters.rejected_outliers >= n_outliers
     assert all(log["status"][k] == "rejected" for k in range(25, len(log["status"]), 50))
@@ -99,14 +109,14 @@ def test_outliers_are_gated_and_counted(granite_robot, ekf_runner):
 
 def test_payload_release_relearned_after_reinflation(granite_robot, ekf_runner):
     truth_before = granite_robot.parameters
-    release = replace(granite_robot.spec, attachments=granite_robot.spec.attachments[:1],
-                      payload=None)
+    release = replace(
+        granite_robot.spec, attachments=granite_robot.spec.attachments[:1], payload=None
+    )
     settings = SimulatorSettings(payload_changes=(PayloadChange(30.0, release),))
     after = None
     errors = {}
     for reinflate in (True, False):
-        ekf, sim, _ = ekf_runner(granite_robot, settings, rough_prior(truth_before), 30.0,
-                                 seed=5)
+        ekf, sim, _ = ekf_runner(granite_robot, settings, rough_prior(truth_before), 30.0, seed=5)
         assert abs(ekf.estimate().parameters.mass_kg / truth_before.mass_kg - 1) < 0.02
         if reinflate:  # the loop is told the payload changed
             ekf.reinflate()
@@ -134,8 +144,9 @@ def test_broken_covariance_is_repaired_not_raised(granite_robot):
 
 
 def test_estimate_is_always_physical_even_with_wild_data(granite_robot):
-    ekf = ParameterEkf("granite", granite_robot.parameters,
-                       EkfSettings(chi2_gate=1e12))  # no gating: take everything
+    ekf = ParameterEkf(
+        "granite", granite_robot.parameters, EkfSettings(chi2_gate=1e12)
+    )  # no gating: take everything
     rng = np.random.default_rng(0)
     ekf.update(np.zeros(3))
     for _ in range(300):

@@ -5,7 +5,8 @@ from rattle6d.estimation.coordinates import ParameterCoordinates
 from rattle6d.estimation.crlb import crlb, efficiency
 from rattle6d.estimation.fisher import FisherModel, fisher_information, twist_of_states
 from rattle6d.exceptions import EstimationError
-from rattle6d.model.parameters import NAMES_6DOF, InertialParameters
+from rattle6d.model.mode import NAMES_6DOF
+from rattle6d.model.parameters import InertialParameters
 from rattle6d.sim import IDEAL
 from rattle6d.sim.excitation import Multisine
 
@@ -20,7 +21,7 @@ def rollout(model, v0, wrenches, eta, dt):
 @pytest.mark.parametrize("robot_name", ["granite_robot", "iss_robot"])
 def test_sensitivities_match_finite_differences(robot_name, request):
     robot = request.getfixturevalue(robot_name)
-    names = NAMES_6DOF if robot.mode == "iss" else ("m", "cx", "cy", "Izz")
+    names = NAMES_6DOF if robot.mode.name == "iss" else ("m", "cx", "cy", "Izz")
     c = ParameterCoordinates(robot.mode, names, robot.parameters)
     fm = FisherModel(c, (0.001, 0.001))
     eta = c.from_parameters(robot.parameters)
@@ -37,8 +38,10 @@ def test_sensitivities_match_finite_differences(robot_name, request):
     for j in range(fm.np_):
         e = np.zeros(fm.np_)
         e[j] = h
-        fd[:, j] = (rollout(fm.model, v0, wrenches, eta + e, dt)[:, -1]
-                    - rollout(fm.model, v0, wrenches, eta - e, dt)[:, -1]) / (2 * h)
+        fd[:, j] = (
+            rollout(fm.model, v0, wrenches, eta + e, dt)[:, -1]
+            - rollout(fm.model, v0, wrenches, eta - e, dt)[:, -1]
+        ) / (2 * h)
     np.testing.assert_allclose(sens, fd, rtol=1e-5, atol=1e-8)
     # symbolic whole-trajectory Function == numeric wrapper
     prior = np.eye(fm.np_)
@@ -60,8 +63,11 @@ def test_fim_closed_form_for_linear_mass_case(granite_robot):
     v = np.hstack([np.zeros((3, 1)), np.cumsum(wrenches, axis=1) * dt / m])
     v[2] = 0.0
     # the CoM offset couples translation to rotation: keep it out of this test
-    c0 = ParameterCoordinates("granite", ("m",), InertialParameters(
-        m, np.zeros(3), granite_robot.parameters.inertia_com_kgm2))  # fmt: skip
+    c0 = ParameterCoordinates(
+        "granite",
+        ("m",),
+        InertialParameters(m, np.zeros(3), granite_robot.parameters.inertia_com_kgm2),
+    )
     fm0 = FisherModel(c0, (0.002, 0.001))
     f = fisher_information(fm0, v, wrenches, c0.from_parameters(c0.reference), dt)
     w = np.array([1 / 0.002**2, 1 / 0.002**2, 1 / 0.001**2])
@@ -76,28 +82,44 @@ def test_crlb_bounds_ekf_covariance_and_efficiency(granite_robot, ekf_runner):
     from rattle6d.estimation.settings import EkfSettings
 
     # the plant is ideal: give the filter (almost) no twist process noise, as the FIM has none
-    base = EkfSettings(prior_std={"m": 3.0, "cx": 0.02, "cy": 0.02, "Izz": 0.1},
-                       twist_noise_density=(1e-9, 1e-9))
+    base = EkfSettings(
+        prior_std={"m": 3.0, "cx": 0.02, "cy": 0.02, "Izz": 0.1}, twist_noise_density=(1e-9, 1e-9)
+    )
     settings = replace(IDEAL)
-    ekf, _sim, log = ekf_runner(granite_robot, settings, granite_robot.parameters, 40.0,
-                            seed=3, base=base, log=True)
+    ekf, _sim, log = ekf_runner(
+        granite_robot, settings, granite_robot.parameters, 40.0, seed=3, base=base, log=True
+    )
     c = ekf.coordinates
-    fm = FisherModel(c, (settings.sensors.velocity_noise_std_mps,
-                         settings.sensors.angular_rate_noise_std_radps))
+    fm = FisherModel(
+        c, (settings.sensors.velocity_noise_std_mps, settings.sensors.angular_rate_noise_std_radps)
+    )
     # stages between consecutive measurements, linearised along the true twists
     twists = np.vstack([sim_initial_twist(log), log["twist"]]).T
-    info = fisher_information(fm, twists, log["u"].T, c.from_parameters(granite_robot.parameters),
-                              log["dt"], prior_information=np.linalg.inv(ekf.prior_covariance),
-                              initial_twist_information=np.linalg.inv(ekf.R))
+    info = fisher_information(
+        fm,
+        twists,
+        log["u"].T,
+        c.from_parameters(granite_robot.parameters),
+        log["dt"],
+        prior_information=np.linalg.inv(ekf.prior_covariance),
+        initial_twist_information=np.linalg.inv(ekf.R),
+    )
     bound = crlb(info)
     p = ekf.parameter_covariance
     assert np.all(np.diag(p) >= 0.9 * np.diag(bound))
     eff = efficiency(p, bound, c.coordinate_names)
     assert 0.9 <= eff.total <= 1.3
     # ignoring the unknown initial twist gives a smaller (still valid) bound
-    loose = crlb(fisher_information(fm, twists, log["u"].T,
-                                    c.from_parameters(granite_robot.parameters), log["dt"],
-                                    prior_information=np.linalg.inv(ekf.prior_covariance)))
+    loose = crlb(
+        fisher_information(
+            fm,
+            twists,
+            log["u"].T,
+            c.from_parameters(granite_robot.parameters),
+            log["dt"],
+            prior_information=np.linalg.inv(ekf.prior_covariance),
+        )
+    )
     assert np.all(np.diag(loose) <= np.diag(bound) * (1 + 1e-9))
     assert set(eff.as_dict()) == {*c.coordinate_names, "total"}
 
@@ -125,16 +147,24 @@ def test_posterior_crlb_includes_process_noise(granite_robot, ekf_runner):
 
     truth = granite_robot.parameters
     settings = SimulatorSettings()  # actuator noise: process noise the sensor-only FIM ignores
-    prior = InertialParameters(truth.mass_kg * 0.9, truth.com_body_m * 0.5,
-                               truth.inertia_com_kgm2 * 0.9)  # fmt: skip
+    prior = InertialParameters(
+        truth.mass_kg * 0.9, truth.com_body_m * 0.5, truth.inertia_com_kgm2 * 0.9
+    )
     ekf, _sim, log = ekf_runner(granite_robot, settings, prior, 30.0, seed=2, log=True)
     twists = np.vstack([np.zeros(3), log["twist"]])
     post = posterior_crlb("granite", prior, ekf.settings, twists, log["u"], log["dt"], truth)
     eff = efficiency(ekf.parameter_covariance, post, ekf.coordinates.coordinate_names)
     assert 0.9 <= eff.total <= 1.15  # the EKF is (near) efficient for its noise model
     fm = FisherModel(ekf.coordinates, (0.001, 0.001))
-    sensor_only = crlb(fisher_information(
-        fm, twists.T, log["u"].T, ekf.coordinates.from_parameters(truth), log["dt"],
-        prior_information=np.linalg.inv(ekf.prior_covariance),
-        initial_twist_information=np.linalg.inv(ekf.R)))  # fmt: skip
+    sensor_only = crlb(
+        fisher_information(
+            fm,
+            twists.T,
+            log["u"].T,
+            ekf.coordinates.from_parameters(truth),
+            log["dt"],
+            prior_information=np.linalg.inv(ekf.prior_covariance),
+            initial_twist_information=np.linalg.inv(ekf.R),
+        )
+    )
     assert np.all(np.diag(post) >= np.diag(sensor_only) * (1 - 1e-6))

@@ -4,13 +4,13 @@ import pytest
 from rattle6d.dynamics import FreeFlyerDynamics
 from rattle6d.estimation.coordinates import ParameterCoordinates
 from rattle6d.estimation.twist_model import TwistModel
-from rattle6d.model.parameters import NAMES_3DOF, NAMES_6DOF
+from rattle6d.model.mode import NAMES_3DOF, NAMES_6DOF
 
 
 @pytest.mark.parametrize("robot_name", ["granite_robot", "iss_robot"])
 def test_twist_step_equals_free_flyer_dynamics(robot_name, request):
     robot = request.getfixturevalue(robot_name)
-    mode = robot.mode
+    mode = robot.mode.name
     names = NAMES_6DOF if mode == "iss" else NAMES_3DOF
     c = ParameterCoordinates(mode, names, robot.parameters)
     tm = TwistModel(c)
@@ -23,7 +23,7 @@ def test_twist_step_equals_free_flyer_dynamics(robot_name, request):
         u = rng.normal(scale=0.2, size=tm.nu)
         x = np.r_[np.zeros(3), 0, 0, 0, 1, v] if mode == "iss" else np.r_[0, 0, 0, v]
         x_next = ff.step_numeric(x, u, pi_, 0.05)
-        np.testing.assert_allclose(tm.step(v, u, eta, 0.05), x_next[-tm.nv:], atol=1e-13)
+        np.testing.assert_allclose(tm.step(v, u, eta, 0.05), x_next[-tm.nv :], atol=1e-13)
 
 
 def test_jacobians_match_finite_differences(iss_robot):

@@ -15,9 +15,15 @@ SHORT = ROOT / "scenarios" / "granite_short.toml"
 
 def test_comparison_table_percentages():
     def summary(std, err, t, fuel, reached=True):
-        return {"theta_std": {"m": std}, "theta_est": {"m": 10.0 + err},
-                "theta_true": {"m": 10.0}, "time_to_goal_s": t, "fuel_Ns": fuel,
-                "reached_goal": reached}
+        return {
+            "theta_std": {"m": std},
+            "theta_est": {"m": 10.0 + err},
+            "theta_true": {"m": 10.0},
+            "time_to_goal_s": t,
+            "fuel_Ns": fuel,
+            "reached_goal": reached,
+        }
+
     info = [summary(1.0, 0.2, 11.0, 2.4), summary(1.0, 0.2, 11.0, 2.4)]
     nominal = [summary(2.0, 0.4, 10.0, 2.0), summary(2.0, 0.4, 10.0, 2.0, reached=False)]
     table = comparison_table(info, nominal)

@@ -59,10 +59,24 @@ def test_estimates_improve_on_the_prior(short_run, short_scenario):
 def test_every_output_file_exists_and_parses(short_run):
     result, out = short_run
     summary = json.loads((out / "summary.json").read_text())
-    for key in ("status", "reached_goal", "time_to_goal_s", "fuel_Ns", "info_aware",
-                "theta_true", "theta_est", "theta_std", "nees", "crlb_efficiency",
-                "min_clearance_m", "wall_time_s", "real_time_factor", "local_plan_ms",
-                "nmpc_ms", "fallbacks"):
+    for key in (
+        "status",
+        "reached_goal",
+        "time_to_goal_s",
+        "fuel_Ns",
+        "info_aware",
+        "theta_true",
+        "theta_est",
+        "theta_std",
+        "nees",
+        "crlb_efficiency",
+        "min_clearance_m",
+        "wall_time_s",
+        "real_time_factor",
+        "local_plan_ms",
+        "nmpc_ms",
+        "fallbacks",
+    ):
         assert key in summary, key
     assert set(summary["theta_est"]) == {"m", "cx", "cy", "Izz"}
     assert summary["fuel_Ns"] > 0 and summary["real_time_factor"] > 1
@@ -73,7 +87,7 @@ def test_every_output_file_exists_and_parses(short_run):
         image = mpimg.imread(out / png)
         assert image.shape[0] > 300 and image.shape[1] > 300
     html = (out / "scene.html").read_text()
-    assert "<html" in html.lower() and "src=\"http" not in html
+    assert "<html" in html.lower() and 'src="http' not in html
     assert len(html) > 100_000
     assert not list(out.glob(".*"))  # no temporary leftovers
 
@@ -92,6 +106,7 @@ def test_injected_solver_failures_and_nan_measurements_do_not_stop_the_run(short
         if what == "nmpc":
             return 5.0 <= t < 5.35  # a few NMPC steps get a NaN parameter vector
         return 2.0 <= t < 3.0  # a second of NaN twists
+
     result = rattle6d.run(short_scenario, seed=4, inject=inject)
     s = result.summary
     assert s["status"] == "reached"
@@ -135,11 +150,14 @@ def test_room_scenario_goes_through_the_narrow_opening_without_collision():
 
 
 def test_scripted_obstacle_triggers_a_global_replan_and_is_avoided(tmp_path):
-    text = (ROOT / "scenarios" / "granite_payload.toml").read_text() + """
+    text = (
+        (ROOT / "scenarios" / "granite_payload.toml").read_text()
+        + """
 [[run.obstacle_events]]
 time_s = 4.0
 obstacle = { type = "sphere", center_m = [-0.35, 0.1], radius_m = 0.04, name = "dropped tool" }
 """
+    )
     path = tmp_path / "granite_obstacle.toml"
     path.write_text(text)
     scenario = rattle6d.load_scenario(path)
@@ -159,14 +177,18 @@ obstacle = { type = "sphere", center_m = [-0.35, 0.1], radius_m = 0.04, name = "
 
 
 def test_payload_grasped_mid_run_restarts_learning(tmp_path):
-    text = SHORT.read_text().replace(
-        'attachments = ["carriage.urdf", "granite_payload.urdf"]\npayload = "granite_payload.urdf"',
-        'attachments = ["carriage.urdf"]',
-    ) + """
+    text = (
+        SHORT.read_text().replace(
+            'attachments = ["carriage.urdf", "granite_payload.urdf"]\n'
+            'payload = "granite_payload.urdf"',
+            'attachments = ["carriage.urdf"]',
+        )
+        + """
 [[simulator.payload_events]]
 time_s = 6.0
 payload = "granite_payload.urdf"
 """
+    )
     path = tmp_path / "grasp.toml"
     path.write_text(text)
     result = rattle6d.run(rattle6d.load_scenario(path), seed=2)

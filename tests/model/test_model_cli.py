@@ -21,8 +21,9 @@ def test_model_json_gives_the_composite_of_the_granite_scenario(capsys):
     assert len(pi_) == 10 and pi_[0] == pytest.approx(out["mass"])
     assert pi_[2] == pytest.approx(out["mass"] * out["com"][1])
     # Izz about CM0 = Izz about the CoM + m (cx^2 + cy^2)
-    assert pi_[9] == pytest.approx(inertia[2, 2] + out["mass"] * (out["com"][0] ** 2
-                                                                 + out["com"][1] ** 2))
+    assert pi_[9] == pytest.approx(
+        inertia[2, 2] + out["mass"] * (out["com"][0] ** 2 + out["com"][1] ** 2)
+    )
 
 
 def test_model_text_output_and_bad_file(capsys, tmp_path):

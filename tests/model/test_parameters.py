@@ -21,14 +21,16 @@ def test_pi_matches_pinocchio_and_round_trips():
     for _ in range(50):
         inertia = random_body(rng).to_pin_inertia()
         body = InertialParameters.from_pin_inertia(inertia)
-        np.testing.assert_allclose(body.dynamic_parameters(), inertia.toDynamicParameters(),
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            body.dynamic_parameters(), inertia.toDynamicParameters(), atol=1e-12
+        )
         back = InertialParameters.from_dynamic_parameters(body.dynamic_parameters())
         np.testing.assert_allclose(back.named(), body.named(), atol=1e-12)
         np.testing.assert_allclose(named_to_pi(body.named()), body.dynamic_parameters(), atol=1e-12)
         np.testing.assert_allclose(pi_to_named(body.dynamic_parameters()), body.named(), atol=1e-12)
-        np.testing.assert_allclose(named_to_pi(body.planar()), body.planar_dynamic_parameters(),
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            named_to_pi(body.planar()), body.planar_dynamic_parameters(), atol=1e-12
+        )
 
 
 def test_log_cholesky_matches_pinocchio_and_round_trips():

@@ -22,9 +22,12 @@ def test_granite_composite_reproduces_paper_table(granite_robot):
     assert combined.com_body_m[0] == pytest.approx(0.0, abs=1e-8)
     # The paper prints 0.980; the parallel-axis composite of its own columns is
     # 0.9818 (FACTS.md check), which is what a rigid attachment gives.
-    izz_parallel_axis = 0.282 + 0.015 + 19.568 * (11.8 * 0.305 / 31.368) ** 2 + 11.8 * (
-        0.305 - 11.8 * 0.305 / 31.368
-    ) ** 2
+    izz_parallel_axis = (
+        0.282
+        + 0.015
+        + 19.568 * (11.8 * 0.305 / 31.368) ** 2
+        + 11.8 * (0.305 - 11.8 * 0.305 / 31.368) ** 2
+    )
     assert combined.inertia_com_kgm2[2, 2] == pytest.approx(izz_parallel_axis, rel=1e-6)
     assert combined.inertia_com_kgm2[2, 2] == pytest.approx(0.980, rel=2.5e-3)
 
@@ -39,11 +42,13 @@ def test_iss_robot_uses_flight_software_body_and_arm_masses(iss_robot):
 
 
 def test_composite_equals_reduced_model_about_cm0(iss_robot):
-    reduced = pin.buildReducedModel(iss_robot.full_model, iss_robot.arm_joint_ids,
-                                    iss_robot.q_grasp)
+    reduced = pin.buildReducedModel(
+        iss_robot.full_model, iss_robot.arm_joint_ids, iss_robot.q_grasp
+    )
     at_cm0 = iss_robot.placement_cm0_in_base.inverse().act(reduced.inertias[1])
-    np.testing.assert_allclose(iss_robot.parameters.dynamic_parameters(),
-                               at_cm0.toDynamicParameters(), atol=1e-12)
+    np.testing.assert_allclose(
+        iss_robot.parameters.dynamic_parameters(), at_cm0.toDynamicParameters(), atol=1e-12
+    )
 
 
 def test_cm0_frame_is_the_robot_centre_of_mass(granite_robot):
@@ -52,11 +57,13 @@ def test_cm0_frame_is_the_robot_centre_of_mass(granite_robot):
     q = pin.neutral(model)
     for j in range(2, model.njoints):
         name = model.names[j]
-        q[model.idx_qs[j]] = granite_robot.q_grasp[granite_robot.full_model.idx_qs[
-            granite_robot.full_model.getJointId(name)]]
+        q[model.idx_qs[j]] = granite_robot.q_grasp[
+            granite_robot.full_model.idx_qs[granite_robot.full_model.getJointId(name)]
+        ]
     com_base = pin.centerOfMass(model, data, q)
-    np.testing.assert_allclose(granite_robot.placement_cm0_in_base.translation, com_base,
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        granite_robot.placement_cm0_in_base.translation, com_base, atol=1e-12
+    )
 
 
 def test_collision_parts_cover_body_modules_arm_and_payload(iss_robot, granite_robot):
@@ -74,5 +81,6 @@ def test_rigid_body_model_carries_the_parameters():
     for mode, nv in (("iss", 6), ("granite", 3)):
         model = rigid_body_model(mode, body)
         assert model.nv == nv
-        np.testing.assert_allclose(model.inertias[1].toDynamicParameters(),
-                                   body.dynamic_parameters())
+        np.testing.assert_allclose(
+            model.inertias[1].toDynamicParameters(), body.dynamic_parameters()
+        )

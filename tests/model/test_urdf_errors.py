@@ -5,7 +5,7 @@ from dataclasses import replace
 
 import pytest
 
-from rattle6d.exceptions import URDFError
+from rattle6d.exceptions import Rattle6dError, URDFError
 from rattle6d.model.robot import load_robot
 from rattle6d.model.spec import URDF_DIR, RobotSpec
 
@@ -15,8 +15,10 @@ GOOD_LINK = """<link name="{name}"><inertial><mass value="{mass}"/>
 
 def fragment(tmp_path, name="box", parent="grasp_frame", mass=1.0, ixx=0.1, iyy=0.1, izz=0.1):
     link = GOOD_LINK.format(name=name, mass=mass, ixx=ixx, iyy=iyy, izz=izz)
-    text = (f'<robot name="frag">{link}<joint name="{name}_mount" type="fixed">'
-            f'<parent link="{parent}"/><child link="{name}"/></joint></robot>')
+    text = (
+        f'<robot name="frag">{link}<joint name="{name}_mount" type="fixed">'
+        f'<parent link="{parent}"/><child link="{name}"/></joint></robot>'
+    )
     path = tmp_path / f"{name}.urdf"
     path.write_text(text)
     return path
@@ -41,8 +43,11 @@ def test_malformed_xml(tmp_path):
 
 def test_unknown_parent_link(tmp_path):
     path = fragment(tmp_path, parent="gripper_palm")
-    with pytest.raises(URDFError, match=r"box.urdf: joint 'box_mount' attaches to unknown link "
-                                        r"'gripper_palm'; known links: .*grasp_frame"):
+    with pytest.raises(
+        URDFError,
+        match=r"box.urdf: joint 'box_mount' attaches to unknown link "
+        r"'gripper_palm'; known links: .*grasp_frame",
+    ):
         build(path)
 
 
@@ -70,8 +75,11 @@ def test_unknown_arm_joint_and_out_of_range_grasp():
     with pytest.raises(URDFError, match=r"unknown arm joint 'elbow'; allowed: arm_proximal_joint"):
         load_robot(spec)
     spec = replace(spec, arm_configuration_rad={"arm_distal_joint": 2.0})
-    with pytest.raises(URDFError, match=r"grasp angle of 'arm_distal_joint' must be in "
-                                        r"\[-1.57079, 1.57079\] rad, got 2"):
+    with pytest.raises(
+        URDFError,
+        match=r"grasp angle of 'arm_distal_joint' must be in "
+        r"\[-1.57079, 1.57079\] rad, got 2",
+    ):
         load_robot(spec)
 
 
@@ -82,5 +90,5 @@ def test_unknown_frame_name(iss_robot):
 
 
 def test_unknown_mode():
-    with pytest.raises(URDFError, match=r"unknown mode 'mars'; allowed: 'iss'"):
+    with pytest.raises(Rattle6dError, match=r"unknown mode 'mars'; allowed: granite, iss"):
         load_robot(RobotSpec(urdf=URDF_DIR / "astrobee.urdf", mode="mars"))

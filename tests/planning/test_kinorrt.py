@@ -40,8 +40,10 @@ def test_granite_payload_plan_is_valid_state_by_state_and_edge_by_edge(granite, 
     assert plan.planner == "rrt" and plan.seed == 1
     independent_check(plan, s, parts)
     assert plan.min_clearance_m > 0.0
-    assert plan.path_length_m >= np.linalg.norm(np.subtract(s.goal.position_m,
-                                                            s.start.position_m)) - 0.05
+    assert (
+        plan.path_length_m
+        >= np.linalg.norm(np.subtract(s.goal.position_m, s.start.position_m)) - 0.05
+    )
     # force bound: 0.4 N per body axis -> 0.4 / sqrt(2) per world axis (any attitude)
     assert plan.force_bound_N == pytest.approx(0.4 / np.sqrt(2))
     assert plan.mass_kg == s.estimator.initial_guess["m"]
@@ -77,16 +79,19 @@ def test_same_seed_same_plan_other_seed_other_plan(granite, granite_plan):
     np.testing.assert_array_equal(again.durations_s, granite_plan.durations_s)
     other = plan_scenario(s, seed=2, parts=parts)
     assert other.solved
-    assert other.states.shape != granite_plan.states.shape or \
-        not np.array_equal(other.states, granite_plan.states)
+    assert other.states.shape != granite_plan.states.shape or not np.array_equal(
+        other.states, granite_plan.states
+    )
 
 
 def test_start_cut_off_from_goal_is_a_clear_failure(granite):
     s, parts = granite
-    wall = BoxObstacle(center_m=(0.0, 0.1, 0.0), rpy_rad=(0.0, 0.0, 0.0), size_m=(2.2, 0.04, 2.0),
-                       name="splitter")
-    blocked = dataclasses.replace(s, world=dataclasses.replace(
-        s.world, obstacles=(*s.world.obstacles, wall)))
+    wall = BoxObstacle(
+        center_m=(0.0, 0.1, 0.0), rpy_rad=(0.0, 0.0, 0.0), size_m=(2.2, 0.04, 2.0), name="splitter"
+    )
+    blocked = dataclasses.replace(
+        s, world=dataclasses.replace(s.world, obstacles=(*s.world.obstacles, wall))
+    )
     plan = plan_scenario(blocked, time_limit_s=0.5, parts=parts)
     assert plan.status is PlanStatus.TIMEOUT and not plan.solved
     assert "cut off" in plan.message
@@ -113,19 +118,41 @@ def test_replan_from_a_moving_state_around_a_new_obstacle(granite, granite_plan)
     T = old.duration_s
     current = old.state_at(0.2 * T)
     blocker_at = old.state_at(0.8 * T)[:2]  # far enough ahead to avoid it
-    new = CylinderObstacle(center_m=(float(blocker_at[0]), float(blocker_at[1]), 0.0),
-                           rpy_rad=(0.0, 0.0, 0.0), radius_m=0.06, length_m=2.0, name="new")
+    new = CylinderObstacle(
+        center_m=(float(blocker_at[0]), float(blocker_at[1]), 0.0),
+        rpy_rad=(0.0, 0.0, 0.0),
+        radius_m=0.06,
+        length_m=2.0,
+        name="new",
+    )
     kp = build_global_planner(s, parts)
-    assert kp.with_changes(extra_obstacles=[new]).collision.distance_m(
-        float(blocker_at[0]), float(blocker_at[1]), 0.0) < 0.0  # old plan now collides
-    plan = replan(kp, current[:2], current[2:], s.goal, new_obstacles=[new],
-                  mass_kg=2 * old.mass_kg, seed=3, time_limit_s=5.0)
+    assert (
+        kp.with_changes(extra_obstacles=[new]).collision.distance_m(
+            float(blocker_at[0]), float(blocker_at[1]), 0.0
+        )
+        < 0.0
+    )  # old plan now collides
+    plan = replan(
+        kp,
+        current[:2],
+        current[2:],
+        s.goal,
+        new_obstacles=[new],
+        mass_kg=2 * old.mass_kg,
+        seed=3,
+        time_limit_s=5.0,
+    )
     assert plan.solved, plan.message
     assert plan.mass_kg == 2 * old.mass_kg
     np.testing.assert_allclose(plan.states[0], current, atol=1e-12)
-    moved = dataclasses.replace(s, start=dataclasses.replace(
-        s.start, position_m=(float(current[0]), float(current[1]), 0.0),
-        velocity_mps=(float(current[2]), float(current[3]), 0.0)))
+    moved = dataclasses.replace(
+        s,
+        start=dataclasses.replace(
+            s.start,
+            position_m=(float(current[0]), float(current[1]), 0.0),
+            velocity_mps=(float(current[2]), float(current[3]), 0.0),
+        ),
+    )
     independent_check(plan, moved, parts, obstacles=(*s.world.obstacles, new))
 
 

@@ -23,12 +23,27 @@ def run(argv):
 
 def test_json_summary_and_out_file(tmp_path, capsys):
     out = tmp_path / "plan.json"
-    code = run(["plan", str(SCENARIOS / "granite_payload.toml"), "--seed", "2", "--json",
-                "--out", str(out)])
+    code = run(
+        [
+            "plan",
+            str(SCENARIOS / "granite_payload.toml"),
+            "--seed",
+            "2",
+            "--json",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     summary = json.loads(capsys.readouterr().out)
-    for key in ("solved", "solve_time_s", "duration_s", "path_length_m", "min_clearance_m",
-                "waypoints"):
+    for key in (
+        "solved",
+        "solve_time_s",
+        "duration_s",
+        "path_length_m",
+        "min_clearance_m",
+        "waypoints",
+    ):
         assert key in summary
     assert summary["solved"] is True and summary["seed"] == 2
     assert len(summary["waypoints"][0]) == 4  # x, y, vx, vy
@@ -41,8 +56,7 @@ def test_json_summary_and_out_file(tmp_path, capsys):
 def test_text_summary(capsys):
     assert run(["plan", str(SCENARIOS / "granite_payload.toml"), "--planner", "rrt"]) == 0
     text = capsys.readouterr().out
-    for label in ("solved", "solve time", "waypoints", "duration", "path length",
-                  "min clearance"):
+    for label in ("solved", "solve time", "waypoints", "duration", "path length", "min clearance"):
         assert label in text
 
 
@@ -51,16 +65,22 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "scenario file not found" in err
     bad = tmp_path / "bad.toml"
-    bad.write_text((SCENARIOS / "granite_payload.toml").read_text().replace(
-        "tolerance_m = 0.05", "tolerance_m = -1"))
+    bad.write_text(
+        (SCENARIOS / "granite_payload.toml")
+        .read_text()
+        .replace("tolerance_m = 0.05", "tolerance_m = -1")
+    )
     assert run(["plan", str(bad)]) == 2
     assert "goal.tolerance_m must be > 0, got -1" in capsys.readouterr().err
 
 
 def test_refused_start_exits_2(tmp_path, capsys):
     # the start point is on the table but the robot + payload would overhang it
-    text = (SCENARIOS / "granite_payload.toml").read_text().replace(
-        "position_m = [0.0, 0.6]", "position_m = [0.0, -0.75]")
+    text = (
+        (SCENARIOS / "granite_payload.toml")
+        .read_text()
+        .replace("position_m = [0.0, 0.6]", "position_m = [0.0, -0.75]")
+    )
     path = tmp_path / "overhang.toml"
     path.write_text(text)
     assert run(["plan", str(path), "--json"]) == 2
@@ -68,12 +88,15 @@ def test_refused_start_exits_2(tmp_path, capsys):
 
 
 def test_unsolved_exits_1(tmp_path, capsys):
-    text = (SCENARIOS / "granite_payload.toml").read_text() + """
+    text = (
+        (SCENARIOS / "granite_payload.toml").read_text()
+        + """
 [[world.obstacles]]
 type = "box"
 center_m = [0.0, 0.1]
 size_m = [2.2, 0.04]
 """
+    )
     path = tmp_path / "walled.toml"
     path.write_text(text.replace("[[world.keep_in]]", "[[world.keep_in]]", 1))
     assert run(["plan", str(path), "--time-limit", "0.3", "--json"]) == 1

@@ -16,8 +16,9 @@ from rattle6d.planning.local_settings import LocalPlannerConfig
 
 TWIST_STD = (0.002, 0.002)
 GRANITE_BODY = InertialParameters(31.368, [0.0, -0.1147, 0.0], np.diag([0.9, 0.9, 0.9818]))
-ISS_BODY = InertialParameters(15.27, [0.01, -0.02, 0.03],
-                              [[0.30, 0.01, -0.01], [0.01, 0.35, 0.005], [-0.01, 0.005, 0.32]])
+ISS_BODY = InertialParameters(
+    15.27, [0.01, -0.02, 0.03], [[0.30, 0.01, -0.01], [0.01, 0.35, 0.005], [-0.01, 0.005, 0.32]]
+)
 
 
 # ---- independent re-simulation through Pinocchio's ABA --------------------------------------
@@ -63,7 +64,7 @@ def twists(mode, states):
 def check_feasible(planner, plan, states_pin, waypoint):
     """Every constraint on the Pinocchio re-simulation of the planned inputs."""
     cfg = planner.config
-    lay = planner.dynamics.layout
+    lay = planner.dynamics.mode
     u_max = planner.u_max
     assert np.all(np.abs(plan.inputs) <= u_max * (1 + 1e-6) + 1e-9)
     np.testing.assert_allclose(states_pin, plan.states, atol=2e-6)
@@ -76,10 +77,13 @@ def check_feasible(planner, plan, states_pin, waypoint):
     d = planner.dynamics.difference(waypoint, x_end)
     npos = len(range(*lay.position.indices(99)))
     assert np.all(np.abs(d[:npos]) <= cfg.terminal_position_tol_m + 1e-4)
-    assert np.all(np.abs(x_end[lay.velocity] - waypoint[lay.velocity])
-                  <= cfg.terminal_velocity_tol_mps + 1e-4)
-    assert np.all(np.abs(x_end[lay.angular_velocity] - waypoint[lay.angular_velocity])
-                  <= cfg.terminal_angular_rate_tol_radps + 1e-4)
+    assert np.all(
+        np.abs(x_end[lay.velocity] - waypoint[lay.velocity]) <= cfg.terminal_velocity_tol_mps + 1e-4
+    )
+    assert np.all(
+        np.abs(x_end[lay.angular_velocity] - waypoint[lay.angular_velocity])
+        <= cfg.terminal_angular_rate_tol_radps + 1e-4
+    )
 
 
 # ---- granite (3-DOF) fixtures ---------------------------------------------------------------
@@ -117,43 +121,48 @@ def test_planner_step_equals_free_flyer_dynamics():
             if mode == "iss":
                 x[3:7] /= np.linalg.norm(x[3:7])
             u = rng.normal(size=dyn.nu) * 0.3
-            np.testing.assert_allclose(planner_model.dynamics_step(x, u, theta, 0.3),
-                                       dyn.step_numeric(x, u, theta, 0.3), atol=1e-12)
+            np.testing.assert_allclose(
+                planner_model.dynamics_step(x, u, theta, 0.3),
+                dyn.step_numeric(x, u, theta, 0.3),
+                atol=1e-12,
+            )
 
 
 def test_planner_fim_matches_estimation_fisher(granite_planner, granite_coords, granite_prior):
     """The planner's own (RK4-sensitivity) FIM equals #4's FisherModel along a plan."""
     eta, prior, w = granite_prior
-    plan = granite_planner.plan(START, WAYPOINT, eta, prior, gamma=0.0, weights=w,
-                                warm_start=False)
+    plan = granite_planner.plan(START, WAYPOINT, eta, prior, gamma=0.0, weights=w, warm_start=False)
     assert plan.success
     fisher = FisherModel(granite_coords, TWIST_STD)
-    f_ref = fisher_information(fisher, twists("granite", plan.states).T, plan.inputs.T, eta,
-                               plan.dt_s)
+    f_ref = fisher_information(
+        fisher, twists("granite", plan.states).T, plan.inputs.T, eta, plan.dt_s
+    )
     # default sensitivity step is explicit Euler (cheaper): close to RK4, not equal
-    cfg_rk4 = LocalPlannerConfig(mode="granite", measurement_std=TWIST_STD, sensitivity="rk4",
-                                 horizon_steps=3)
+    cfg_rk4 = LocalPlannerConfig(
+        mode="granite", measurement_std=TWIST_STD, sensitivity="rk4", horizon_steps=3
+    )
     rk4 = LocalPlanner(cfg_rk4, parameter_map=granite_coords.to_named_fn).model
     _, f_rk4 = rk4.rollout_information(plan.states, plan.inputs, eta, plan.dt_s)
     np.testing.assert_allclose(f_rk4, f_ref, rtol=1e-8, atol=1e-8 * np.abs(f_ref).max())
     np.testing.assert_allclose(plan.information, f_ref, rtol=0.1, atol=0.02 * np.abs(f_ref).max())
 
 
-def test_information_aware_plan_beats_gamma_zero_granite(granite_planner, granite_coords,
-                                                        granite_prior):
+def test_information_aware_plan_beats_gamma_zero_granite(
+    granite_planner, granite_coords, granite_prior
+):
     eta, prior, w = granite_prior
     fisher = FisherModel(granite_coords, TWIST_STD)
     outcome = {}
     for gamma in (0.0, 1000.0):
-        plan = granite_planner.plan(START, WAYPOINT, eta, prior, gamma, weights=w,
-                                    warm_start=False)
+        plan = granite_planner.plan(START, WAYPOINT, eta, prior, gamma, weights=w, warm_start=False)
         assert plan.success, plan.message
         assert plan.status == "solved" and plan.fallback_used is None
         states_pin = simulate_pinocchio("granite", GRANITE_BODY, START, plan.inputs, plan.dt_s)
         check_feasible(granite_planner, plan, states_pin, WAYPOINT)
         # information of the Pinocchio trajectory, by #4's FIM code
-        f = fisher_information(fisher, twists("granite", states_pin).T, plan.inputs.T, eta,
-                               plan.dt_s)
+        f = fisher_information(
+            fisher, twists("granite", states_pin).T, plan.inputs.T, eta, plan.dt_s
+        )
         outcome[gamma] = criterion_value(prior + f, w, "A")
     assert outcome[1000.0] < 0.7 * outcome[0.0], outcome
 
@@ -172,13 +181,13 @@ def test_warm_start_receding_horizon(granite_planner, granite_prior):
     check_feasible(granite_planner, second, states_pin, WAYPOINT)
 
 
-def test_capped_warm_replan_is_feasible_and_informative(granite_planner, granite_coords,
-                                                       granite_prior):
+def test_capped_warm_replan_is_feasible_and_informative(
+    granite_planner, granite_coords, granite_prior
+):
     """RTI-like warm replans (iteration cap): feasible on Pinocchio, still informative."""
     eta, prior, w = granite_prior
     cap = granite_planner.config.warm_iteration_cap
-    first = granite_planner.plan(START, WAYPOINT, eta, prior, 1000.0, weights=w,
-                                 warm_start=False)
+    first = granite_planner.plan(START, WAYPOINT, eta, prior, 1000.0, weights=w, warm_start=False)
     assert first.success
     x_now = first.states[3]
     second = granite_planner.plan(x_now, WAYPOINT, eta, prior, 1000.0, weights=w)
@@ -186,8 +195,7 @@ def test_capped_warm_replan_is_feasible_and_informative(granite_planner, granite
     assert second.iterations <= WARM_CAPPED_ATTEMPTS * (cap + 1), second.message
     states_pin = simulate_pinocchio("granite", GRANITE_BODY, x_now, second.inputs, second.dt_s)
     check_feasible(granite_planner, second, states_pin, WAYPOINT)
-    tracking = granite_planner.plan(x_now, WAYPOINT, eta, prior, 0.0, weights=w,
-                                    warm_start=False)
+    tracking = granite_planner.plan(x_now, WAYPOINT, eta, prior, 0.0, weights=w, warm_start=False)
     assert second.criterion < 0.8 * tracking.criterion, (second.criterion, tracking.criterion)
 
 
@@ -196,14 +204,12 @@ def test_capped_cold_plan_is_feasible_and_informative(granite_planner, granite_p
     eta, prior, w = granite_prior
     cap = granite_planner.config.resolved_cold_iteration_cap
     assert cap is not None
-    plan = granite_planner.plan(START, WAYPOINT, eta, prior, 1000.0, weights=w,
-                                warm_start=False)
+    plan = granite_planner.plan(START, WAYPOINT, eta, prior, 1000.0, weights=w, warm_start=False)
     assert plan.success and plan.status == "solved", plan.message
     assert plan.iterations <= cap + 1, plan.message
     states_pin = simulate_pinocchio("granite", GRANITE_BODY, START, plan.inputs, plan.dt_s)
     check_feasible(granite_planner, plan, states_pin, WAYPOINT)
-    tracking = granite_planner.plan(START, WAYPOINT, eta, prior, 0.0, weights=w,
-                                    warm_start=False)
+    tracking = granite_planner.plan(START, WAYPOINT, eta, prior, 0.0, weights=w, warm_start=False)
     assert plan.criterion < 0.8 * tracking.criterion, (plan.criterion, tracking.criterion)
 
 
@@ -228,10 +234,12 @@ def test_nan_parameter_returns_fallback(granite_coords, granite_prior):
 
 def test_infeasible_start_returns_fallback(granite_coords, granite_prior):
     eta, prior, w = granite_prior
-    cfg = LocalPlannerConfig(mode="granite", measurement_std=TWIST_STD, horizon_steps=20,
-                             max_iter=60)
-    planner = LocalPlanner(cfg, [sphere_keep_out([0.0, 0.0], 0.1)],
-                           parameter_map=granite_coords.to_named_fn)
+    cfg = LocalPlannerConfig(
+        mode="granite", measurement_std=TWIST_STD, horizon_steps=20, max_iter=60
+    )
+    planner = LocalPlanner(
+        cfg, [sphere_keep_out([0.0, 0.0], 0.1)], parameter_map=granite_coords.to_named_fn
+    )
     plan = planner.plan(START, WAYPOINT, eta, prior, 10.0, weights=w)
     assert not plan.success
     assert plan.status in ("solver_failed", "infeasible_solution")
@@ -241,15 +249,18 @@ def test_infeasible_start_returns_fallback(granite_coords, granite_prior):
 
 def test_iss_information_aware_plan_beats_gamma_zero():
     """6-DOF through the same code path (projected criterion), short horizon."""
-    coords = ParameterCoordinates("iss", ("m", "cx", "cy", "cz", "Ixx", "Iyy", "Izz",
-                                          "Ixy", "Ixz", "Iyz"), ISS_BODY)  # fmt: skip
+    coords = ParameterCoordinates(
+        "iss", ("m", "cx", "cy", "cz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"), ISS_BODY
+    )
     eta = coords.from_parameters(ISS_BODY)
     std = np.array([0.1, 0.02, 0.02, 0.02, 0.2, 0.2, 0.2, 0.05, 0.05, 0.05])
     prior, w = np.diag(1 / std**2), 1 / std**2
-    cfg = LocalPlannerConfig(mode="iss", measurement_std=TWIST_STD, horizon_steps=16,
-                             directions=3, max_iter=150)
-    planner = LocalPlanner(cfg, [sphere_keep_out([0.1, 0.05, 0.05], 0.03)],
-                           parameter_map=coords.to_named_fn)
+    cfg = LocalPlannerConfig(
+        mode="iss", measurement_std=TWIST_STD, horizon_steps=16, directions=3, max_iter=150
+    )
+    planner = LocalPlanner(
+        cfg, [sphere_keep_out([0.1, 0.05, 0.05], 0.03)], parameter_map=coords.to_named_fn
+    )
     x0 = np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(6)]
     xg = np.r_[0.15, 0.1, 0.05, 0, 0, 0, 1, np.zeros(6)]
     fisher = FisherModel(coords, TWIST_STD)
@@ -259,7 +270,6 @@ def test_iss_information_aware_plan_beats_gamma_zero():
         assert plan.success, plan.message
         states_pin = simulate_pinocchio("iss", ISS_BODY, x0, plan.inputs, plan.dt_s)
         check_feasible(planner, plan, states_pin, xg)
-        f = fisher_information(fisher, twists("iss", states_pin).T, plan.inputs.T, eta,
-                               plan.dt_s)
+        f = fisher_information(fisher, twists("iss", states_pin).T, plan.inputs.T, eta, plan.dt_s)
         outcome[gamma] = criterion_value(prior + f, w, "A")
     assert outcome[10.0] < 0.9 * outcome[0.0], outcome

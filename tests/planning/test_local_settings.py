@@ -15,12 +15,19 @@ def test_defaults_follow_the_paper():
     assert LocalPlannerConfig(cold_iteration_cap=0).resolved_cold_iteration_cap is None
 
 
-@pytest.mark.parametrize("field, value", [("solver", "snopt"), ("criterion", "T"),
-                                          ("info_horizon_steps", 41), ("formulation", "x"),
-                                          ("warm_iteration_cap", 0),
-                                          ("cold_capped_passes", -1),
-                                          ("cold_iteration_cap", -1),
-                                          ("cold_capped_mu_init", 0.0)])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("solver", "snopt"),
+        ("criterion", "T"),
+        ("info_horizon_steps", 41),
+        ("formulation", "x"),
+        ("warm_iteration_cap", 0),
+        ("cold_capped_passes", -1),
+        ("cold_iteration_cap", -1),
+        ("cold_capped_mu_init", 0.0),
+    ],
+)
 def test_bad_settings_raise(field, value):
     with pytest.raises(PlanningError):
         LocalPlannerConfig(**{field: value})
@@ -32,7 +39,7 @@ def test_adapter_reads_scenario():
     path = Path(__file__).resolve().parents[2] / "scenarios" / "granite_short.toml"
     scenario = load_scenario(path)
     cfg = config_from_scenario(scenario, solver="ipopt")
-    assert cfg.mode == "granite" and cfg.solver == "ipopt"
+    assert cfg.mode.name == "granite" and cfg.solver == "ipopt"
     assert cfg.dt_s == scenario.local_planner.dt_s
     assert cfg.velocity_max_mps == scenario.limits.velocity_mps
     assert cfg.force_bounds().shape == (2,) and cfg.torque_bounds().shape == (1,)

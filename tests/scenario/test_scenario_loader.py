@@ -50,8 +50,13 @@ def write(tmp_path: Path, text: str, name: str = "case.toml") -> Path:
 
 def test_every_shipped_scenario_parses():
     names = {p.stem for p in SHIPPED}
-    assert {"granite_payload", "granite_room", "granite_clutter", "iss_jpm_cargo",
-            "iss_node2_to_jpm"} <= names
+    assert {
+        "granite_payload",
+        "granite_room",
+        "granite_clutter",
+        "iss_jpm_cargo",
+        "iss_node2_to_jpm",
+    } <= names
     for path in SHIPPED:
         s = load_scenario(path)
         assert s.name == path.stem
@@ -64,11 +69,11 @@ def test_every_shipped_scenario_parses():
 
 def test_granite_payload_matches_the_paper():
     s = load_scenario(SCENARIOS / "granite_payload.toml")
-    assert s.mode == "granite" and s.translational_dim == 2
+    assert s.mode.name == "granite" and s.translational_dim == 2
     assert s.start.position_m == (0.0, 0.6, 0.0)
     assert s.goal.position_m == (-0.4, -0.4, 0.0)
     assert [p.name for p in s.robot.attachments] == ["carriage.urdf", "granite_payload.urdf"]
-    assert s.robot.payload == 1 and s.robot.mode == "granite"
+    assert s.robot.payload == 1 and s.robot.mode.name == "granite"
     assert s.limits.force_body_N == (0.4, 0.4, 0.4)
     assert s.limits.velocity_mps == 0.2  # nominal flight mode
     assert s.estimator.parameters == ("m", "cx", "cy", "Izz")
@@ -79,15 +84,25 @@ def test_granite_payload_matches_the_paper():
 
 def test_iss_scenarios_import_nasa_zones():
     s = load_scenario(SCENARIOS / "iss_jpm_cargo.toml")
-    assert s.mode == "iss" and s.translational_dim == 3
+    assert s.mode.name == "iss" and s.translational_dim == 3
     assert len(s.world.keep_in) == 26 and len(s.world.keep_out) == 8
     # First keep-out box has y1 > y2 in the file: corners are reordered.
     box = s.world.keep_out[0]
     assert box.min_m[1] == pytest.approx(-11.3668) and box.max_m[1] == pytest.approx(-10.0326)
     assert s.start.position_m == (10.8, -9.6, 4.8)
     assert s.goal.position_m == (10.8, -7.75, 5.2)
-    assert s.estimator.parameters == ("m", "cx", "cy", "cz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz",
-                                      "Iyz")
+    assert s.estimator.parameters == (
+        "m",
+        "cx",
+        "cy",
+        "cz",
+        "Ixx",
+        "Iyy",
+        "Izz",
+        "Ixy",
+        "Ixz",
+        "Iyz",
+    )
 
 
 def test_clutter_is_regenerated_from_its_seed():
@@ -133,12 +148,17 @@ def test_minimal_scenario_fills_defaults(tmp_path):
 
 def test_flight_mode_sets_limit_defaults(tmp_path):
     s = load_scenario(write(tmp_path, MINIMAL + '\n[limits]\nflight_mode = "difficult"\n'))
-    assert (s.limits.velocity_mps, s.limits.accel_mps2, s.limits.angular_rate_radps) == \
-        (0.4, 0.02, 0.5236)
+    assert (s.limits.velocity_mps, s.limits.accel_mps2, s.limits.angular_rate_radps) == (
+        0.4,
+        0.02,
+        0.5236,
+    )
 
 
 def test_every_obstacle_type_parses(tmp_path):
-    text = MINIMAL + """
+    text = (
+        MINIMAL
+        + """
 [[world.obstacles]]
 type = "box"
 center_m = [0.8, 0.0]
@@ -153,6 +173,7 @@ type = "cylinder"
 center_m = [0.0, -0.8]
 radius_m = 0.1
 """
+    )
     s = load_scenario(write(tmp_path, text))
     kinds = [type(o) for o in s.world.obstacles]
     assert kinds == [SphereObstacle, BoxObstacle, EllipsoidObstacle, CylinderObstacle]
@@ -160,7 +181,9 @@ radius_m = 0.1
 
 
 def test_payload_and_obstacle_events_parse(tmp_path):
-    text = MINIMAL + """
+    text = (
+        MINIMAL
+        + """
 [simulator]
 [[simulator.payload_events]]
 time_s = 30.0
@@ -172,58 +195,105 @@ payload = ""
 time_s = 20.0
 obstacle = { type = "sphere", center_m = [0.0, 0.5], radius_m = 0.1 }
 """
+    )
     s = load_scenario(write(tmp_path, text))
     assert [e.time_s for e in s.simulator.payload_events] == [5.0, 30.0]
     assert s.run.obstacle_events[0].obstacle.radius_m == 0.1
 
 
-@pytest.mark.parametrize(("patch", "message"), [
-    (("mode = \"granite\"", "mode = \"moon\""), "mode must be one of granite, iss, got 'moon'"),
-    (("radius_m = 0.1", "radius_m = -0.1"),
-     "world.obstacles[0].radius_m must be > 0, got -0.1"),
-    (("radius_m = 0.1", "radius_m = \"big\""),
-     "world.obstacles[0].radius_m must be a number"),
-    (("type = \"sphere\"", "type = \"torus\""),
-     "world.obstacles[0].type must be one of box, sphere, ellipsoid, cylinder"),
-    (("mode = \"granite\"", "bogus = 1\nmode = \"granite\""),
-     "unknown key 'bogus' (allowed here: "),
-    (("[start]", "bogus = 1\n[start]"),
-     "unknown key 'robot.bogus' (allowed here: arm_configuration_rad, attachments, payload, urdf)"),
-    (("[goal]", "[goal]\nradius = 1"), "unknown key 'goal.radius'"),
-    (("position_m = [0.0, 0.0]", "position_m = [0.0]"),
-     "start.position_m must be a list of 2 or 3 numbers"),
-    (("position_m = [0.0, 0.0]", "position_m = [1.5, 0.0]"),
-     "start.position_m must lie inside the keep-in zones, got [1.5, 0.0]"),
-    (("position_m = [0.5, 0.5]", "position_m = [0.5, -0.5]"),
-     "goal.position_m must be free, got [0.5, -0.5] inside world.obstacles[0]"),
-    (("position_m = [0.0, 0.0]", "position_m = [0.0, 0.0]\nvelocity_mps = [0.3, 0.0]"),
-     "start.velocity_mps must have a norm <= limits.velocity_mps = 0.2, got 0.3"),
-    (("max_m = [1.0, 1.0]", "max_m = [-1.0, 1.0]"),
-     "world.keep_in[0].max_m must be above min_m on every axis"),
-    (("attachments = [\"carriage.urdf\"]", "attachments = [\"nothing.urdf\"]"),
-     "robot.attachments[0] names no URDF file"),
-    (("attachments = [\"carriage.urdf\"]",
-      "attachments = [\"carriage.urdf\"]\npayload = \"x.urdf\""),
-     "robot.payload must be one of the attachments"),
-    (("[world]", "[simulator]\nrate_hz = 100.0\n[world]"),
-     "simulator.rate_hz must be >= 250, got 100.0"),
-    (("[world]", "[planner]\nplanner = \"prm\"\n[world]"),
-     "planner.planner must be one of rrt, kpiece, est, got 'prm'"),
-    (("[world]", "[planner]\ncontrol_duration_s = [3.0, 1.0]\n[world]"),
-     "planner.control_duration_s must be [min, max] with min <= max"),
-    (("[world]", "[estimator]\nparameters = [\"m\", \"mass\"]\n[world]"),
-     "estimator.parameters must be a list of distinct names"),
-    (("[world]", "[estimator]\nprior_std = { Ixx = 0.1 }\n[world]"),
-     "estimator.prior_std.Ixx is not a parameter here"),
-    (("[world]", "[local_planner.gamma]\nkind = \"step\"\nparams = { cutoff = 0.1 }\n[world]"),
-     "local_planner.gamma.params.cutoff is not a parameter of a 'step' schedule"),
-    (("[world]", "[local_planner]\ninfo_criterion = \"T\"\n[world]"),
-     "local_planner.info_criterion must be one of A, D, E, got 'T'"),
-    (("[world]", "[limits]\nflight_mode = \"warp\"\n[world]"),
-     "limits.flight_mode must be one of nominal, difficult, quiet, precision"),
-    (("[world]", "[world]\nzone_files = [\"missing.json\"]"), "world.zone_files[0] names no file"),
-    (("position_m = [0.5, 0.5]", "positon_m = [0.5, 0.5]"), "goal.position_m is required"),
-])
+@pytest.mark.parametrize(
+    ("patch", "message"),
+    [
+        (('mode = "granite"', 'mode = "moon"'), "mode must be one of granite, iss, got 'moon'"),
+        (
+            ("radius_m = 0.1", "radius_m = -0.1"),
+            "world.obstacles[0].radius_m must be > 0, got -0.1",
+        ),
+        (("radius_m = 0.1", 'radius_m = "big"'), "world.obstacles[0].radius_m must be a number"),
+        (
+            ('type = "sphere"', 'type = "torus"'),
+            "world.obstacles[0].type must be one of box, sphere, ellipsoid, cylinder",
+        ),
+        (
+            ('mode = "granite"', 'bogus = 1\nmode = "granite"'),
+            "unknown key 'bogus' (allowed here: ",
+        ),
+        (
+            ("[start]", "bogus = 1\n[start]"),
+            "unknown key 'robot.bogus' (allowed here: arm_configuration_rad, attachments, "
+            "payload, urdf)",
+        ),
+        (("[goal]", "[goal]\nradius = 1"), "unknown key 'goal.radius'"),
+        (
+            ("position_m = [0.0, 0.0]", "position_m = [0.0]"),
+            "start.position_m must be a list of 2 or 3 numbers",
+        ),
+        (
+            ("position_m = [0.0, 0.0]", "position_m = [1.5, 0.0]"),
+            "start.position_m must lie inside the keep-in zones, got [1.5, 0.0]",
+        ),
+        (
+            ("position_m = [0.5, 0.5]", "position_m = [0.5, -0.5]"),
+            "goal.position_m must be free, got [0.5, -0.5] inside world.obstacles[0]",
+        ),
+        (
+            ("position_m = [0.0, 0.0]", "position_m = [0.0, 0.0]\nvelocity_mps = [0.3, 0.0]"),
+            "start.velocity_mps must have a norm <= limits.velocity_mps = 0.2, got 0.3",
+        ),
+        (
+            ("max_m = [1.0, 1.0]", "max_m = [-1.0, 1.0]"),
+            "world.keep_in[0].max_m must be above min_m on every axis",
+        ),
+        (
+            ('attachments = ["carriage.urdf"]', 'attachments = ["nothing.urdf"]'),
+            "robot.attachments[0] names no URDF file",
+        ),
+        (
+            (
+                'attachments = ["carriage.urdf"]',
+                'attachments = ["carriage.urdf"]\npayload = "x.urdf"',
+            ),
+            "robot.payload must be one of the attachments",
+        ),
+        (
+            ("[world]", "[simulator]\nrate_hz = 100.0\n[world]"),
+            "simulator.rate_hz must be >= 250, got 100.0",
+        ),
+        (
+            ("[world]", '[planner]\nplanner = "prm"\n[world]'),
+            "planner.planner must be one of rrt, kpiece, est, got 'prm'",
+        ),
+        (
+            ("[world]", "[planner]\ncontrol_duration_s = [3.0, 1.0]\n[world]"),
+            "planner.control_duration_s must be [min, max] with min <= max",
+        ),
+        (
+            ("[world]", '[estimator]\nparameters = ["m", "mass"]\n[world]'),
+            "estimator.parameters must be a list of distinct names",
+        ),
+        (
+            ("[world]", "[estimator]\nprior_std = { Ixx = 0.1 }\n[world]"),
+            "estimator.prior_std.Ixx is not a parameter here",
+        ),
+        (
+            ("[world]", '[local_planner.gamma]\nkind = "step"\nparams = { cutoff = 0.1 }\n[world]'),
+            "local_planner.gamma.params.cutoff is not a parameter of a 'step' schedule",
+        ),
+        (
+            ("[world]", '[local_planner]\ninfo_criterion = "T"\n[world]'),
+            "local_planner.info_criterion must be one of A, D, E, got 'T'",
+        ),
+        (
+            ("[world]", '[limits]\nflight_mode = "warp"\n[world]'),
+            "limits.flight_mode must be one of nominal, difficult, quiet, precision",
+        ),
+        (
+            ("[world]", '[world]\nzone_files = ["missing.json"]'),
+            "world.zone_files[0] names no file",
+        ),
+        (("position_m = [0.5, 0.5]", "positon_m = [0.5, 0.5]"), "goal.position_m is required"),
+    ],
+)
 def test_errors_name_file_key_and_rule(tmp_path, patch, message):
     old, new = patch
     assert old in MINIMAL

@@ -28,22 +28,36 @@ def test_shipped_zone_files():
 
 def test_unordered_corners_are_sorted(tmp_path):
     path = tmp_path / "zones.json"
-    path.write_text(json.dumps({"safe": False, "name": "t", "sequence": [
-        [1.0, 5.0, -1.0, 0.0, 2.0, 3.0],   # x and y swapped, z ordered
-        [0.0, 0.0, 0.0, 1.0, 1.0, 1.0],
-    ]}))
+    path.write_text(
+        json.dumps(
+            {
+                "safe": False,
+                "name": "t",
+                "sequence": [
+                    [1.0, 5.0, -1.0, 0.0, 2.0, 3.0],  # x and y swapped, z ordered
+                    [0.0, 0.0, 0.0, 1.0, 1.0, 1.0],
+                ],
+            }
+        )
+    )
     zf = load_zone_file(path)
     assert zf.boxes[0].min_m == (0.0, 2.0, -1.0)
     assert zf.boxes[0].max_m == (1.0, 5.0, 3.0)
     assert zf.boxes[1].center_m == (0.5, 0.5, 0.5)
 
 
-@pytest.mark.parametrize(("content", "message"), [
-    ("not json", "not a readable JSON zone file"),
-    (json.dumps({"sequence": []}), "must hold 'sequence'"),
-    (json.dumps({"safe": True, "sequence": [[0, 0, 0, 1, 1]]}), "sequence[0] must be 6 finite"),
-    (json.dumps({"safe": True, "sequence": [[0, 0, 0, 1, 0, 1]]}), "sequence[0] is a degenerate"),
-])
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("not json", "not a readable JSON zone file"),
+        (json.dumps({"sequence": []}), "must hold 'sequence'"),
+        (json.dumps({"safe": True, "sequence": [[0, 0, 0, 1, 1]]}), "sequence[0] must be 6 finite"),
+        (
+            json.dumps({"safe": True, "sequence": [[0, 0, 0, 1, 0, 1]]}),
+            "sequence[0] is a degenerate",
+        ),
+    ],
+)
 def test_malformed_zone_files(tmp_path, content, message):
     path = tmp_path / "bad.json"
     path.write_text(content)
@@ -55,8 +69,14 @@ def test_malformed_zone_files(tmp_path, content, message):
 def test_zone_file_path_is_relative_to_the_scenario(tmp_path):
     sub = tmp_path / "deep"
     sub.mkdir()
-    (sub / "z.json").write_text(json.dumps({"safe": True, "sequence": [
-        [2.0, 2.0, 2.0, 0.0, 0.0, 0.0], [2.0, 0.0, 0.0, 4.0, 1.0, 1.0]]}))
+    (sub / "z.json").write_text(
+        json.dumps(
+            {
+                "safe": True,
+                "sequence": [[2.0, 2.0, 2.0, 0.0, 0.0, 0.0], [2.0, 0.0, 0.0, 4.0, 1.0, 1.0]],
+            }
+        )
+    )
     (sub / "s.toml").write_text("""
 mode = "iss"
 [start]

@@ -16,8 +16,12 @@ from rattle6d.sim import (
 )
 from rattle6d.sim.multibody import MultibodyPlant
 
-NOISELESS = SensorSettings(position_noise_std_m=0, attitude_noise_std_rad=0,
-                           velocity_noise_std_mps=0, angular_rate_noise_std_radps=0)
+NOISELESS = SensorSettings(
+    position_noise_std_m=0,
+    attitude_noise_std_rad=0,
+    velocity_noise_std_mps=0,
+    angular_rate_noise_std_radps=0,
+)
 
 
 def spinning_state(mode):
@@ -32,10 +36,10 @@ def test_locked_plant_reproduces_aba_of_composite(robot_name, request):
     robot = request.getfixturevalue(robot_name)
     plant = MultibodyPlant(robot, None, 0.7)
     rng = np.random.default_rng(0)
-    x = spinning_state(robot.mode)
+    x = spinning_state(robot.mode.name)
     q, v = plant.from_cm0_state(x)
     np.testing.assert_allclose(plant.cm0_state(q, v), x, atol=1e-12)
-    nv = 6 if robot.mode == "iss" else 3
+    nv = 6 if robot.mode.name == "iss" else 3
     wrench = rng.normal(size=nv) * 0.2
     a_root = plant.acceleration(q, v, plant.root_force_from_cm0(wrench))
     model = robot.model
@@ -51,9 +55,9 @@ def test_locked_simulator_matches_rigid_body_rk4(robot_name, request):
     robot = request.getfixturevalue(robot_name)
     settings = replace(IDEAL, sensors=NOISELESS)
     sim = TruthSimulator(robot, settings, seed=0)
-    x0 = spinning_state(robot.mode)
+    x0 = spinning_state(robot.mode.name)
     sim.reset(x0)
-    nv = 6 if robot.mode == "iss" else 3
+    nv = 6 if robot.mode.name == "iss" else 3
     wrench = np.linspace(-0.02, 0.03, nv)
     sim.step(wrench, 0.2)
     # Independent reference: RK4 of pin.aba on the one-body composite model at CM0.
@@ -64,8 +68,10 @@ def test_locked_simulator_matches_rigid_body_rk4(robot_name, request):
     q, v = state_to_pin(robot.mode, x0)
     dt = sim.dt_s
     for _ in range(round(0.2 / dt)):
+
         def acc(qq, vv):
             return pin.aba(model, data, qq, vv, wrench)
+
         a1 = acc(q, v)
         v2 = v + dt / 2 * a1
         a2 = acc(pin.integrate(model, q, dt / 2 * v), v2)
@@ -83,8 +89,9 @@ def test_locked_simulator_matches_rigid_body_rk4(robot_name, request):
 def test_free_flight_conserves_momentum_with_flexible_arm(iss_robot):
     settings = SimulatorSettings(
         arm_servo_frequency_hz=20.0,
-        actuators=ActuatorSettings(time_constant_s=0.0, force_noise_std_N=0.0,
-                                   torque_noise_std_Nm=0.0),
+        actuators=ActuatorSettings(
+            time_constant_s=0.0, force_noise_std_N=0.0, torque_noise_std_Nm=0.0
+        ),
         sensors=NOISELESS,
     )
     sim = TruthSimulator(iss_robot, settings, seed=0)
@@ -105,8 +112,9 @@ def test_free_flight_conserves_momentum_with_flexible_arm(iss_robot):
     np.testing.assert_allclose(lin1, lin0, rtol=1e-6, atol=1e-9)
     np.testing.assert_allclose(ang1, ang0, rtol=1e-6, atol=1e-9)
     # the centre of mass moves in a straight line
-    np.testing.assert_allclose(com1, com0 + lin0 / pin.computeTotalMass(plant.model) * 4.0,
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        com1, com0 + lin0 / pin.computeTotalMass(plant.model) * 4.0, atol=1e-6
+    )
 
 
 def test_runs_are_reproducible_bit_for_bit(granite_robot):
@@ -126,8 +134,9 @@ def test_runs_are_reproducible_bit_for_bit(granite_robot):
 
 
 def test_sensor_rate_noise_and_dropouts(granite_robot):
-    settings = SimulatorSettings(sensors=SensorSettings(dropout_probability=0.2,
-                                                        velocity_noise_std_mps=0.01))
+    settings = SimulatorSettings(
+        sensors=SensorSettings(dropout_probability=0.2, velocity_noise_std_mps=0.01)
+    )
     sim = TruthSimulator(granite_robot, settings, seed=1)
     sim.reset(np.zeros(6))
     ms = sim.step(np.zeros(3), 16.0)
@@ -142,9 +151,12 @@ def test_sensor_rate_noise_and_dropouts(granite_robot):
 
 def test_actuator_saturation_and_lag(granite_robot):
     settings = SimulatorSettings(
-        arm_servo_frequency_hz=None, sensors=NOISELESS,
-        actuators=ActuatorSettings(time_constant_s=0.1, force_noise_std_N=0.0,
-                                   torque_noise_std_Nm=0.0))  # fmt: skip
+        arm_servo_frequency_hz=None,
+        sensors=NOISELESS,
+        actuators=ActuatorSettings(
+            time_constant_s=0.1, force_noise_std_N=0.0, torque_noise_std_Nm=0.0
+        ),
+    )
     sim = TruthSimulator(granite_robot, settings, seed=0)
     sim.reset(np.zeros(6))
     sim.step(np.array([5.0, 0.0, 0.0]), 0.1)  # far above the 0.85 N limit
@@ -157,8 +169,9 @@ def test_actuator_saturation_and_lag(granite_robot):
 
 
 def test_payload_change_switches_truth(granite_robot):
-    release = replace(granite_robot.spec, attachments=granite_robot.spec.attachments[:1],
-                      payload=None)
+    release = replace(
+        granite_robot.spec, attachments=granite_robot.spec.attachments[:1], payload=None
+    )
     settings = SimulatorSettings(payload_changes=(PayloadChange(1.0, release),))
     sim = TruthSimulator(granite_robot, settings, seed=0)
     sim.reset(np.array([0, 0, 0, 0.01, 0, 0.05]))
@@ -191,8 +204,9 @@ def test_granite_viscous_friction_decays_velocity(granite_robot):
     from rattle6d.sim import EnvironmentSettings
 
     c = 0.5  # N s/m
-    settings = replace(IDEAL, sensors=NOISELESS,
-                       environment=EnvironmentSettings(viscous_friction_Nspm=c))
+    settings = replace(
+        IDEAL, sensors=NOISELESS, environment=EnvironmentSettings(viscous_friction_Nspm=c)
+    )
     sim = TruthSimulator(granite_robot, settings, seed=0)
     # along y the friction force at CM0 acts through the CoM (offset along y): no torque
     sim.reset(np.array([0, 0, 0, 0, 0.05, 0]))
@@ -205,9 +219,11 @@ def test_iss_disturbance_has_the_stationary_std(iss_robot):
     from rattle6d.sim import EnvironmentSettings
     from rattle6d.sim.environment import Environment
 
-    env = Environment(EnvironmentSettings(disturbance_force_std_N=0.01,
-                                          disturbance_correlation_s=0.5), "iss",
-                      np.random.default_rng(0))  # fmt: skip
+    env = Environment(
+        EnvironmentSettings(disturbance_force_std_N=0.01, disturbance_correlation_s=0.5),
+        "iss",
+        np.random.default_rng(0),
+    )
     env.reset()
     samples = np.array([env.wrench(np.zeros(6), 0.004) for _ in range(50000)])
     assert np.std(samples[:, :3]) == pytest.approx(0.01, rel=0.1)

@@ -60,8 +60,12 @@ def test_trajectory_png(case, request, tmp_path):
 
 def _result(i: int, factor: float, reached: bool = True) -> dict:
     return {
-        "theta_std": {"m": 1.0 * factor + 0.1 * i, "cx": 0.002 * factor, "cy": 0.0017 * factor,
-                      "Izz": 0.02 * factor},
+        "theta_std": {
+            "m": 1.0 * factor + 0.1 * i,
+            "cx": 0.002 * factor,
+            "cy": 0.0017 * factor,
+            "Izz": 0.02 * factor,
+        },
         "theta_est": {"m": 31.0 + 0.2 * i, "cx": 0.001, "cy": -0.11, "Izz": 0.95},
         "theta_true": {"m": 31.368, "cx": 0.0, "cy": -0.1147, "Izz": 0.9818},
         "time_to_goal_s": 80.0 + i if reached else None,
@@ -106,25 +110,29 @@ def test_labels_carry_si_units():
 
 # -- footprint geometry --------------------------------------------------------------------
 
+
 def test_rotated_box_footprint_is_the_rotated_rectangle():
     yaw = 0.7
     obs = BoxObstacle((0.3, -0.2, 0.0), (0.0, 0.0, yaw), (0.4, 0.1, 2.0))
     poly = obstacle_footprint_xy(obs)
     assert len(poly) == 4
     assert _area(poly) == pytest.approx(0.04, rel=1e-12)
-    corner = np.array([0.3, -0.2]) + np.array([[math.cos(yaw), -math.sin(yaw)],
-                                               [math.sin(yaw), math.cos(yaw)]]) @ [0.2, 0.05]
+    corner = np.array([0.3, -0.2]) + np.array(
+        [[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]]
+    ) @ [0.2, 0.05]
     assert np.min(np.linalg.norm(poly - corner, axis=1)) < 1e-12
 
 
 def test_ellipsoid_and_cylinder_footprints_match_analytic_areas():
     sph = obstacle_footprint_xy(SphereObstacle((0, 0, 0), (0, 0, 0), 0.2))
     assert np.allclose(np.linalg.norm(sph, axis=1), 0.2)
-    ell = obstacle_footprint_xy(EllipsoidObstacle((1.0, 2.0, 0.0), (0.0, 0.0, 0.4),
-                                                  (0.3, 0.1, 1.0)))
+    ell = obstacle_footprint_xy(
+        EllipsoidObstacle((1.0, 2.0, 0.0), (0.0, 0.0, 0.4), (0.3, 0.1, 1.0))
+    )
     n = len(ell)  # inscribed polygon of an ellipse: area pi a b sin(2pi/n) n / (2 pi)
-    assert _area(ell) == pytest.approx(math.pi * 0.03 * n * math.sin(2 * math.pi / n)
-                                       / (2 * math.pi), rel=1e-9)
+    assert _area(ell) == pytest.approx(
+        math.pi * 0.03 * n * math.sin(2 * math.pi / n) / (2 * math.pi), rel=1e-9
+    )
     # A cylinder lying along x (pitch 90 deg): footprint is its 2r x L rectangle.
     cyl = obstacle_footprint_xy(CylinderObstacle((0, 0, 0), (0.0, math.pi / 2, 0.0), 0.05, 0.8))
     assert np.ptp(cyl[:, 0]) == pytest.approx(0.8, abs=1e-9)

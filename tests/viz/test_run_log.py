@@ -67,9 +67,13 @@ def test_bad_shapes_and_mode_give_one_line_errors(granite_case):
 
 def test_empty_plans_are_allowed(granite_case):
     _, _, log = granite_case
-    bare = dataclasses.replace(log, global_plan_positions=np.zeros((0, 3)),
-                               global_waypoints=np.zeros((0, 3)),
-                               local_plans=np.zeros((0, 41, 3)), local_plan_t0_s=np.zeros(0))
+    bare = dataclasses.replace(
+        log,
+        global_plan_positions=np.zeros((0, 3)),
+        global_waypoints=np.zeros((0, 3)),
+        local_plans=np.zeros((0, 41, 3)),
+        local_plan_t0_s=np.zeros(0),
+    )
     assert bare.local_plans.shape == (0, 41, 3)
 
 

@@ -38,8 +38,9 @@ def _commands(html: str) -> list[dict]:
 
 
 def _manifest(html: str) -> dict:
-    text = re.search(r'<script type="application/json" id="rattle6d-scene">(.*?)</script>',
-                     html, re.S).group(1)
+    text = re.search(
+        r'<script type="application/json" id="rattle6d-scene">(.*?)</script>', html, re.S
+    ).group(1)
     return json.loads(text.replace("<\\/", "</"))
 
 
@@ -48,8 +49,11 @@ def _objects(cmds: list[dict]) -> dict[str, dict]:
 
 
 def _transforms(cmds: list[dict]) -> dict[str, np.ndarray]:
-    return {c["path"]: np.array(c["matrix"]).reshape(4, 4).T for c in cmds
-            if c["type"] == "set_transform"}
+    return {
+        c["path"]: np.array(c["matrix"]).reshape(4, 4).T
+        for c in cmds
+        if c["type"] == "set_transform"
+    }
 
 
 def _animation_keys(cmds: list[dict], path: str, prop: str) -> list[dict]:
@@ -82,9 +86,16 @@ def test_scene_holds_world_plans_and_robot(granite_case, granite_html):
     _, html = granite_html
     cmds = _commands(html)
     objs = _objects(cmds)
-    expected = {"/meshcat/world/keep_in/0/faces", "/meshcat/world/keep_in/0/edges",
-                "/meshcat/world/keep_out/0", "/meshcat/plans/global", "/meshcat/plans/waypoints",
-                "/meshcat/trajectory/executed", "/meshcat/markers/start", "/meshcat/markers/goal"}
+    expected = {
+        "/meshcat/world/keep_in/0/faces",
+        "/meshcat/world/keep_in/0/edges",
+        "/meshcat/world/keep_out/0",
+        "/meshcat/plans/global",
+        "/meshcat/plans/waypoints",
+        "/meshcat/trajectory/executed",
+        "/meshcat/markers/start",
+        "/meshcat/markers/goal",
+    }
     expected |= {f"/meshcat/world/obstacles/{o.name}" for o in scenario.world.obstacles}
     expected |= {f"/meshcat/plans/local/{i:03d}" for i in range(len(log.local_plans))}
     expected |= {f"/meshcat/robot/{p.name}" for p in robot.collision_parts}
@@ -100,7 +111,7 @@ def test_scene_holds_world_plans_and_robot(granite_case, granite_html):
     g = geo[f"/meshcat/robot/{payload}"]
     assert [g["width"], g["height"], g["depth"]] == pytest.approx(2 * part.geometry.halfSide)
     mat = objs[f"/meshcat/robot/{payload}"]["object"]["materials"][0]
-    assert mat["color"] == 0xff8c1a
+    assert mat["color"] == 0xFF8C1A
     # The carriage cylinder (coal: axis z) is rotated so meshcat's y axis maps onto z.
     carriage = next(p for p in robot.collision_parts if p.name.startswith("carriage"))
     assert geo[f"/meshcat/robot/{carriage.name}"]["type"] == "CylinderGeometry"
@@ -125,15 +136,19 @@ def test_granite_animation_follows_the_truth_state(granite_case, granite_html):
     q = np.array([k["value"] for k in qkeys])  # three.js order x, y, z, w
     yaw = log.x_true[:, 2]
     sign = np.sign(q[:, 3])[:, None]
-    assert np.allclose(q * sign, np.column_stack([0 * yaw, 0 * yaw, np.sin(yaw / 2),
-                                                  np.cos(yaw / 2)]) * np.sign(np.cos(yaw / 2))
-                       [:, None], atol=1e-9)
+    assert np.allclose(
+        q * sign,
+        np.column_stack([0 * yaw, 0 * yaw, np.sin(yaw / 2), np.cos(yaw / 2)])
+        * np.sign(np.cos(yaw / 2))[:, None],
+        atol=1e-9,
+    )
 
 
 def test_iss_scene_subsamples_and_poses_in_3d(iss_case, tmp_path):
     scenario, robot, log = iss_case
-    path = build_scene_html(log, scenario, robot, tmp_path / "scene.html", max_frames=50,
-                            playback_speed=4.0)
+    path = build_scene_html(
+        log, scenario, robot, tmp_path / "scene.html", max_frames=50, playback_speed=4.0
+    )
     cmds = _commands(path.read_text(encoding="utf-8"))
     keys, fps = _animation_keys(cmds, "/meshcat/robot", "position")
     assert 2 <= len(keys) <= 50
@@ -148,8 +163,9 @@ def test_iss_scene_subsamples_and_poses_in_3d(iss_case, tmp_path):
     q_log = log.x_true[idx, 3:7] / np.linalg.norm(log.x_true[idx, 3:7], axis=1, keepdims=True)
     assert np.allclose(np.abs(np.sum(q_three * q_log, axis=1)), 1.0, atol=1e-9)
     objs = _objects(cmds)
-    assert len([p for p in objs if p.startswith("/meshcat/world/keep_in/")]) == \
-        2 * len(scenario.world.keep_in)
+    assert len([p for p in objs if p.startswith("/meshcat/world/keep_in/")]) == 2 * len(
+        scenario.world.keep_in
+    )
     # A rotated box obstacle keeps its world pose.
     rack = next(o for o in scenario.world.obstacles if o.name == "rack")
     t = _transforms(cmds)["/meshcat/world/obstacles/rack"]
@@ -171,17 +187,21 @@ def test_page_script_replays_exactly_the_recorded_commands(granite_html, tmp_pat
     _, html = granite_html
     scripts = re.findall(r"<script>\n(.*?)</script>", html, re.S)
     replay = scripts[-1]
-    stub = ("const sent = [];\nconst document = {getElementById: () => null};\n"
-            "const MeshCat = {Viewer: class { handle_command_bytearray(b) {"
-            " sent.push(Buffer.from(b).toString('base64')); } }};\n")
+    stub = (
+        "const sent = [];\nconst document = {getElementById: () => null};\n"
+        "const MeshCat = {Viewer: class { handle_command_bytearray(b) {"
+        " sent.push(Buffer.from(b).toString('base64')); } }};\n"
+    )
     js = tmp_path / "replay.js"
     js.write_text(stub + replay + "\nconsole.log(JSON.stringify(sent));\n")
-    out = subprocess.run(["node", str(js)], capture_output=True, text=True, timeout=60,
-                         check=True).stdout
+    out = subprocess.run(
+        ["node", str(js)], capture_output=True, text=True, timeout=60, check=True
+    ).stdout
     sent = [umsgpack.unpackb(base64.b64decode(b)) for b in json.loads(out)]
     assert sent == _commands(html)
-    check = subprocess.run(["node", "--check", "-"], input=scripts[0], capture_output=True,
-                           text=True, timeout=60)  # the inlined viewer bundle parses
+    check = subprocess.run(
+        ["node", "--check", "-"], input=scripts[0], capture_output=True, text=True, timeout=60
+    )  # the inlined viewer bundle parses
     assert check.returncode == 0, check.stderr[:500]
 
 
@@ -189,17 +209,33 @@ def test_page_script_replays_exactly_the_recorded_commands(granite_html, tmp_pat
 def test_chromium_renders_the_page(granite_html, tmp_path):
     path, _ = granite_html
     shot = tmp_path / "shot.png"
-    subprocess.run(["/usr/bin/chromium", "--headless", "--no-sandbox", "--disable-gpu",
-                    "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-                    "--disable-background-networking", "--no-first-run",
-                    f"--user-data-dir={tmp_path / 'profile'}", "--window-size=800,600",
-                    "--virtual-time-budget=5000", f"--screenshot={shot}",
-                    path.resolve().as_uri()], check=True, timeout=120, capture_output=True)
+    subprocess.run(
+        [
+            "/usr/bin/chromium",
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--enable-unsafe-swiftshader",
+            "--use-angle=swiftshader",
+            "--disable-background-networking",
+            "--no-first-run",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--window-size=800,600",
+            "--virtual-time-budget=5000",
+            f"--screenshot={shot}",
+            path.resolve().as_uri(),
+        ],
+        check=True,
+        timeout=120,
+        capture_output=True,
+    )
     import matplotlib.image as mpimg
+
     rgb = mpimg.imread(shot)[..., :3]
     red = (rgb[..., 0] > 0.55) & (rgb[..., 1] < 0.35) & (rgb[..., 2] < 0.35)  # obstacles
-    orange = (rgb[..., 0] > 0.8) & (rgb[..., 1] > 0.35) & (rgb[..., 1] < 0.7) \
-        & (rgb[..., 2] < 0.3)  # the payload
+    orange = (
+        (rgb[..., 0] > 0.8) & (rgb[..., 1] > 0.35) & (rgb[..., 1] < 0.7) & (rgb[..., 2] < 0.3)
+    )  # the payload
     assert red.sum() > 200 and orange.sum() > 100, (red.sum(), orange.sum())
 
 
@@ -213,8 +249,9 @@ def test_shipped_scenarios_render(tmp_path):
         log = make_log(scenario, robot, k=40, duration_s=20.0)
         plot_trajectory(log, scenario, robot, tmp_path / f"{f.stem}.png")
         html = build_scene_html(log, scenario, robot, tmp_path / f"{f.stem}.html")
-        assert f"/meshcat/robot/{robot.collision_parts[0].name}" in \
-            _objects(_commands(html.read_text(encoding="utf-8")))
+        assert f"/meshcat/robot/{robot.collision_parts[0].name}" in _objects(
+            _commands(html.read_text(encoding="utf-8"))
+        )
 
 
 def test_live_server_receives_the_scene_and_closes(granite_case, tmp_path):
@@ -226,8 +263,9 @@ def test_live_server_receives_the_scene_and_closes(granite_case, tmp_path):
         proc = server.server_process
         assert proc is not None and proc.poll() is None
         served = server.vis.static_html()  # the server's own scene dump
-        assert served.count("data:application/octet-binary;base64") == \
-            len(_manifest_free_commands(tmp_path, granite_case))
+        assert served.count("data:application/octet-binary;base64") == len(
+            _manifest_free_commands(tmp_path, granite_case)
+        )
     finally:
         server.close()
     assert proc.poll() is not None
@@ -237,8 +275,9 @@ def test_live_server_receives_the_scene_and_closes(granite_case, tmp_path):
 
 def _manifest_free_commands(tmp_path, case) -> list[dict]:
     scenario, robot, log = case
-    return _commands(build_scene_html(log, scenario, robot, tmp_path / "ref.html")
-                     .read_text(encoding="utf-8"))
+    return _commands(
+        build_scene_html(log, scenario, robot, tmp_path / "ref.html").read_text(encoding="utf-8")
+    )
 
 
 def test_serve_replay_rejects_missing_log_and_wrong_mode(granite_case, iss_case, tmp_path):
@@ -262,11 +301,14 @@ def test_empty_run_still_gets_log_figures_and_page(granite_case, tmp_path):
     back = RunLog.load_npz(empty.save_npz(tmp_path / "log.npz"))
     assert back.t_s.shape == (0,) and back.x_true.shape == (0, 6)
     assert np.isnan(back.final["theta_est"]["m"])
-    for f in (plot_estimates(empty, tmp_path / "e.png"),
-              plot_trajectory(empty, scenario, robot, tmp_path / "t.png")):
+    for f in (
+        plot_estimates(empty, tmp_path / "e.png"),
+        plot_trajectory(empty, scenario, robot, tmp_path / "t.png"),
+    ):
         assert f.read_bytes()[:4] == b"\x89PNG"
-    cmds = _commands(build_scene_html(empty, scenario, robot, tmp_path / "s.html")
-                     .read_text(encoding="utf-8"))
+    cmds = _commands(
+        build_scene_html(empty, scenario, robot, tmp_path / "s.html").read_text(encoding="utf-8")
+    )
     assert not any(c["type"] == "set_animation" for c in cmds)
     start = np.eye(4)
     start[:3, 3] = scenario.start.position_m
@@ -279,8 +321,9 @@ def test_diverged_tail_is_skipped(iss_case, tmp_path):
     x[-30:] = np.nan
     bad = dataclasses.replace(log, x_true=x)
     plot_trajectory(bad, scenario, robot, tmp_path / "t.png")
-    cmds = _commands(build_scene_html(bad, scenario, robot, tmp_path / "s.html")
-                     .read_text(encoding="utf-8"))
+    cmds = _commands(
+        build_scene_html(bad, scenario, robot, tmp_path / "s.html").read_text(encoding="utf-8")
+    )
     keys, _ = _animation_keys(cmds, "/meshcat/robot", "position")
     p = np.array([k["value"] for k in keys])
     assert len(p) == len(log.t_s) - 30 and np.all(np.isfinite(p))
