@@ -10,7 +10,7 @@ from rattle6d.collision.robot_volume import CollisionPartLike, robot_volume
 from rattle6d.collision.world import CollisionWorld
 from rattle6d.model.mode import mode_spec
 from rattle6d.scenario.settings import AttitudePolicy, PlannerSettings
-from rattle6d.scenario.world import AlignedBox, World
+from rattle6d.world.geometry import AlignedBox, World
 
 
 def center_region(

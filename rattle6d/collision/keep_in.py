@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from rattle6d.scenario.world import AlignedBox
+from rattle6d.world.geometry import AlignedBox
 
 
 def keep_in_complement(keep_in: Sequence[AlignedBox], region: AlignedBox) -> list[AlignedBox]:

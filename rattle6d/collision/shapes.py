@@ -5,7 +5,7 @@ from __future__ import annotations
 import coal
 import numpy as np
 
-from rattle6d.scenario.world import (
+from rattle6d.world.geometry import (
     AlignedBox,
     BoxObstacle,
     CylinderObstacle,

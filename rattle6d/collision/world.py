@@ -31,7 +31,7 @@ import numpy as np
 from rattle6d.collision.keep_in import keep_in_complement
 from rattle6d.collision.robot_volume import CollisionPartLike, RobotVolume
 from rattle6d.collision.shapes import box_object, obstacle_object
-from rattle6d.scenario.world import AlignedBox, Obstacle, World
+from rattle6d.world.geometry import AlignedBox, Obstacle, World
 
 _FAR_M = 1e6
 _N_BALLS = 3

@@ -20,7 +20,7 @@ from rattle6d.planning.local_constraints import (
     EllipsoidKeepOut,
     sphere_keep_out,
 )
-from rattle6d.scenario.world import (
+from rattle6d.world.geometry import (
     BoxObstacle,
     CylinderObstacle,
     EllipsoidObstacle,

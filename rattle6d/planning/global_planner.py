@@ -10,8 +10,9 @@ from rattle6d.collision.world import CollisionWorld
 from rattle6d.dynamics.state import rotation_from_quat_xyzw
 from rattle6d.planning.global_plan import GlobalPlan
 from rattle6d.planning.kinorrt import KinoPlanner
-from rattle6d.scenario.scenario import Goal, Scenario
-from rattle6d.scenario.world import Obstacle
+from rattle6d.scenario.scenario import Scenario
+from rattle6d.world.endpoints import Goal
+from rattle6d.world.geometry import Obstacle
 
 
 def scenario_parts(scenario: Scenario) -> tuple[CollisionPartLike, ...]:

@@ -51,9 +51,9 @@ from rattle6d.exceptions import PlanningError
 from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.planning.connectivity import provably_disconnected
 from rattle6d.planning.global_plan import GlobalPlan, PlanStatus, propagate, resample
-from rattle6d.scenario.scenario import Goal
 from rattle6d.scenario.settings import Limits, PlannerSettings
-from rattle6d.scenario.world import Obstacle, World
+from rattle6d.world.endpoints import Goal
+from rattle6d.world.geometry import Obstacle, World
 
 ou.setLogLevel(ou.LogLevel.LOG_WARN)
 

@@ -1,7 +1,7 @@
 """Scenario layer: TOML schema (frozen, validated types), NASA zone files, clutter generation."""
 
 from rattle6d.scenario.loader import load_scenario, parse_scenario, with_clutter_seed
-from rattle6d.scenario.scenario import Goal, Scenario, StartState
+from rattle6d.scenario.scenario import Scenario
 from rattle6d.scenario.settings import (
     FLIGHT_MODES,
     PARAMETER_NAMES,
@@ -17,7 +17,8 @@ from rattle6d.scenario.settings import (
     SimulatorSettings,
     TrackingWeights,
 )
-from rattle6d.scenario.world import (
+from rattle6d.world.endpoints import Goal, StartState
+from rattle6d.world.geometry import (
     AlignedBox,
     BoxObstacle,
     CylinderObstacle,
@@ -27,7 +28,7 @@ from rattle6d.scenario.world import (
     SphereObstacle,
     World,
 )
-from rattle6d.scenario.zones import ZoneFile, load_zone_file
+from rattle6d.world.zones import ZoneFile, load_zone_file
 
 __all__ = [
     "FLIGHT_MODES",

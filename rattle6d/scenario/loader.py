@@ -17,10 +17,11 @@ from rattle6d.model.mode import MODES, ModeSpec, mode_spec
 from rattle6d.model.spec import URDF_DIR, RobotSpec
 from rattle6d.scenario import _parse_settings as ps
 from rattle6d.scenario._table import Table
-from rattle6d.scenario.random_world import generate_obstacles
-from rattle6d.scenario.scenario import Goal, Scenario, StartState
+from rattle6d.scenario.scenario import Scenario
 from rattle6d.scenario.settings import Limits
-from rattle6d.scenario.world import (
+from rattle6d.world.clutter import generate_obstacles
+from rattle6d.world.endpoints import Goal, StartState
+from rattle6d.world.geometry import (
     AlignedBox,
     BoxObstacle,
     CylinderObstacle,
@@ -30,7 +31,7 @@ from rattle6d.scenario.world import (
     SphereObstacle,
     World,
 )
-from rattle6d.scenario.zones import load_zone_file
+from rattle6d.world.zones import load_zone_file
 
 #: Vertical half extent given to 2-D (granite) zones and obstacles [m].
 GRANITE_HALF_HEIGHT_M = 1.0

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-from rattle6d.scenario.world import Obstacle
+from rattle6d.world.geometry import Obstacle
 
 #: Names of the inertial parameters a scenario may refer to (inertia about the CoM).
 PARAMETER_NAMES = ("m", "cx", "cy", "cz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")

@@ -13,14 +13,14 @@ import math
 import coal
 import numpy as np
 
-from rattle6d.scenario.world import (
+from rattle6d.viz._atomic import VizError
+from rattle6d.world.geometry import (
     BoxObstacle,
     CylinderObstacle,
     EllipsoidObstacle,
     Obstacle,
     SphereObstacle,
 )
-from rattle6d.viz._atomic import VizError
 
 _N_ARC = 48
 

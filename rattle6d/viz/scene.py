@@ -25,17 +25,17 @@ import meshcat.geometry as mg
 import numpy as np
 from meshcat.animation import Animation
 
-from rattle6d.scenario.world import (
+from rattle6d.viz._atomic import VizError, write_text_atomic
+from rattle6d.viz._static_html import RecordingWindow
+from rattle6d.viz.footprint import body_poses, payload_part_names, shape_points_local
+from rattle6d.viz.run_log import RunLog
+from rattle6d.world.geometry import (
     AlignedBox,
     BoxObstacle,
     CylinderObstacle,
     EllipsoidObstacle,
     SphereObstacle,
 )
-from rattle6d.viz._atomic import VizError, write_text_atomic
-from rattle6d.viz._static_html import RecordingWindow
-from rattle6d.viz.footprint import body_poses, payload_part_names, shape_points_local
-from rattle6d.viz.run_log import RunLog
 
 #: Largest number of animation frames (the trajectory is subsampled to this).
 MAX_FRAMES = 400

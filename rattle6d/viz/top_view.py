@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.patches import Circle, Polygon, Rectangle
 
-from rattle6d.scenario.world import BoxObstacle, EllipsoidObstacle, SphereObstacle
 from rattle6d.viz.footprint import (
     body_poses,
     obstacle_footprint_xy,
@@ -13,6 +12,7 @@ from rattle6d.viz.footprint import (
     robot_footprints_xy,
 )
 from rattle6d.viz.run_log import RunLog
+from rattle6d.world.geometry import BoxObstacle, EllipsoidObstacle, SphereObstacle
 
 GLOBAL_COLOR = "tab:green"
 OBSTACLE_COLOR = "tab:red"

@@ -169,7 +169,7 @@ obstacle = { type = "sphere", center_m = [-0.35, 0.1], radius_m = 0.04, name = "
     assert s["status"] == "reached" and s["min_clearance_m"] > 0
     # min_clearance_m after the event is measured in a world that holds the tool; and
     # CM0 itself never came near it
-    from rattle6d.scenario.world import SphereObstacle
+    from rattle6d.world.geometry import SphereObstacle
 
     final_xy = np.asarray(result.outcome.trace.x_true)[:, :2]
     tool = SphereObstacle((-0.35, 0.1, 0.0), (0, 0, 0), 0.04)

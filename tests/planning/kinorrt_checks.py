@@ -8,7 +8,7 @@ import coal
 import numpy as np
 
 from rattle6d.scenario import Scenario
-from rattle6d.scenario.world import BoxObstacle, CylinderObstacle, EllipsoidObstacle
+from rattle6d.world.geometry import BoxObstacle, CylinderObstacle, EllipsoidObstacle
 
 
 def _quat_to_matrix(q):

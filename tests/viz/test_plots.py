@@ -10,12 +10,6 @@ import pinocchio as pin
 import pytest
 from matplotlib.figure import Figure
 
-from rattle6d.scenario.world import (
-    BoxObstacle,
-    CylinderObstacle,
-    EllipsoidObstacle,
-    SphereObstacle,
-)
 from rattle6d.viz import VizError, plot_comparison, plot_estimates, plot_trajectory
 from rattle6d.viz.footprint import (
     body_poses,
@@ -25,6 +19,12 @@ from rattle6d.viz.footprint import (
     robot_footprints_xy,
 )
 from rattle6d.viz.plots import parameter_label
+from rattle6d.world.geometry import (
+    BoxObstacle,
+    CylinderObstacle,
+    EllipsoidObstacle,
+    SphereObstacle,
+)
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 from scipy import ndimage
 
-from rattle6d.scenario.world import BoxObstacle, CylinderObstacle, Obstacle, RandomObstacles, Vec3
+from rattle6d.world.geometry import BoxObstacle, CylinderObstacle, Obstacle, RandomObstacles, Vec3
 
 #: Height of generated obstacles (vertical prisms through the table plane) [m].
 OBSTACLE_HEIGHT_M = 2.0

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rattle6d.exceptions import ScenarioError
-from rattle6d.scenario.world import AlignedBox
+from rattle6d.world.geometry import AlignedBox
 
 
 @dataclass(frozen=True)
