@@ -31,3 +31,32 @@ class SolverError(Rattle6dError):
 
 class EstimationError(Rattle6dError):
     """The estimator was configured or fed in a way it cannot handle."""
+
+
+class SettingsError(Rattle6dError):
+    """A setting is outside its allowed range.
+
+    Attributes:
+        key: Dotted name of the setting (relative to its settings object).
+        what: What is allowed, e.g. ``"must be > 0"``.
+        value: The value given.
+    """
+
+    _NO_VALUE = object()
+
+    def __init__(self, key: str, what: str, value: object = _NO_VALUE) -> None:
+        self.key, self.what, self.value = key, what, value
+        got = "" if value is self._NO_VALUE else f", got {value!r}"
+        super().__init__(f"{key} {what}{got}")
+
+
+class ControlInputError(Rattle6dError):
+    """A controller was called with arrays of the wrong shape."""
+
+
+class VizError(Rattle6dError):
+    """A visualisation input (run log, results, output path) is unusable."""
+
+
+class OutputError(Rattle6dError):
+    """An output file or folder cannot be written."""

@@ -26,15 +26,12 @@ except ImportError:  # pragma: no cover
         return nullcontext()
 
 
-from rattle6d.estimation.adapters import ekf_settings_from_scenario, prior_from_scenario
 from rattle6d.estimation.crlb import crlb, efficiency, posterior_crlb
-from rattle6d.estimation.ekf import ParameterEkf
 from rattle6d.estimation.fisher import FisherModel, fisher_information
+from rattle6d.loop.components import build_estimator, build_simulator
 from rattle6d.model.mode import NAMES_6DOF
 from rattle6d.model.robot import load_robot
 from rattle6d.scenario.loader import load_scenario
-from rattle6d.sim import TruthSimulator
-from rattle6d.sim.adapters import simulator_settings_from_scenario
 from rattle6d.sim.excitation import Multisine
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,8 +50,9 @@ def stats_us(samples):
     }
 
 
-def timing(robot, n=3000):
-    ekf = ParameterEkf(robot.mode, robot.parameters)
+def timing(scenario, n=3000):
+    """Predict / update wall time of the loop's filter on synthetic data."""
+    ekf = build_estimator(scenario, load_robot(scenario.robot))
     rng = np.random.default_rng(0)
     ekf.update(np.zeros(ekf.nv))
     pred, upd = [], []
@@ -80,14 +78,11 @@ def timing(robot, n=3000):
 def convergence(name, duration_s, seed=0):
     sc = load_scenario(ROOT / "scenarios" / f"{name}.toml")
     robot = load_robot(sc.robot)
-    sim_settings = simulator_settings_from_scenario(sc.simulator, sc.limits, sc.robot)
-    prior = prior_from_scenario(sc.estimator, robot.parameters)
-    ekf = ParameterEkf(
-        robot.mode, prior, ekf_settings_from_scenario(sc.estimator, sim_settings, robot.mode)
-    )
-    sim = TruthSimulator(robot, sim_settings, seed=seed)
-    sim.reset(sim.state)
-    exc = Multisine(AMPLITUDE[robot.mode], seed=seed)
+    sim_settings = sc.simulator
+    ekf = build_estimator(sc, robot)  # the loop's filter
+    prior = ekf.coordinates.reference
+    sim = build_simulator(sc, robot, seed)
+    exc = Multisine(AMPLITUDE[robot.mode.name], seed=seed)
     m0 = sim.measure()
     ekf.update(m0.twist_body)
     twists, wrenches, commands, dts = [sim.state[m0.twist_slice]], [], [], []
@@ -101,9 +96,7 @@ def convergence(name, duration_s, seed=0):
             twists.append(sim.state[m.twist_slice])
             commands.append(u)
             wrenches.append(
-                np.clip(
-                    u, -np.array(ekf.settings.wrench_limit), np.array(ekf.settings.wrench_limit)
-                )
+                np.clip(u, -np.array(ekf.noise.wrench_limit), np.array(ekf.noise.wrench_limit))
             )
         est = ekf.estimate()
         curve["t"].append(sim.time_s)
@@ -130,13 +123,20 @@ def convergence(name, duration_s, seed=0):
     )
     eff = efficiency(ekf.parameter_covariance, crlb(info), ekf.coordinates.coordinate_names)
     bound = posterior_crlb(
-        robot.mode, prior, ekf.settings, np.array(twists), np.array(commands), np.array(dts), truth
+        robot.mode,
+        prior,
+        ekf.settings,
+        ekf.noise,
+        np.array(twists),
+        np.array(commands),
+        np.array(dts),
+        truth,
     )
     eff_post = efficiency(ekf.parameter_covariance, bound, ekf.coordinates.coordinate_names)
     final = ekf.estimate().as_dict()
     return {
         "scenario": name,
-        "mode": robot.mode,
+        "mode": robot.mode.name,
         "duration_s": duration_s,
         "seed": seed,
         "names": list(names),
@@ -188,7 +188,7 @@ def main():
         out = {"timing": {}, "convergence": []}
         for name, mode in SCENARIOS.items():
             sc = load_scenario(ROOT / "scenarios" / f"{name}.toml")
-            out["timing"][mode] = timing(load_robot(sc.robot))
+            out["timing"][mode] = timing(sc)
             t = out["timing"][mode]
             both = t["predict_plus_update"]
             print(

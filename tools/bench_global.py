@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rattle6d.planning import PlanStatus, build_global_planner
+from rattle6d.loop.components import build_global_planner
+from rattle6d.planning import PlanStatus
 from rattle6d.scenario import load_scenario, with_clutter_seed
 
 ROOT = Path(__file__).resolve().parents[1]

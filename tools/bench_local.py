@@ -1,17 +1,24 @@
-"""Benchmark of the information-aware local planner (issue #5).
+"""Benchmark of the information-aware local planner the loop runs.
 
-3-DOF (granite) and 6-DOF (ISS), N = 40 at 0.3 s, each solver, gamma = 0 and
-gamma > 0, cold (no previous plan) and warm (receding horizon: shifted previous
-plan, new start 3 stages along it, parameters updated by 1 %, waypoint moved).
-Prints median / p95 wall time and iterations, and the information outcome
-(weighted A-criterion of the posterior CRLB, #4's FIM code on the planned
-twists) against gamma = 0; writes JSON.
+For each scenario the planner is built by the component factory
+(``rattle6d.loop.components``) exactly as ``rattle6d run`` builds it, and fed
+what the loop feeds it: the start state, the global waypoint one horizon ahead,
+the estimator's prior information and the scheduled gamma. Cold solves (no
+previous plan) and warm replans (from 3 stages along the previous plan, the
+estimate perturbed) are timed, with gamma = 0 and with the scenario's initial
+gamma; the information outcome is the planner's A-criterion of the plan, as a
+ratio to gamma = 0. Prints median / p95 and writes JSON.
 
-    /work/venv/bin/python tools/bench_local.py [--modes granite iss] [--solvers fatrop ipopt]
-        [--repeats 5] [--out tools/out/bench_local.json] [--set key=value ...]
+    /work/venv/bin/python tools/bench_local.py [--scenarios granite_payload iss_jpm_cargo]
+        [--repeats 5] [--set local_planner.warm_iteration_cap=4 ...]
+        [--out tools/out/bench_local.json]
 """
 
 from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy: busy 2-core machines
 
 import argparse
 import json
@@ -20,52 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
-try:  # optional: keep BLAS single-threaded on a shared 2-core machine
-    from threadpoolctl import threadpool_limits
-except ImportError:  # pragma: no cover - not installed in every venv
-    from contextlib import nullcontext
+from rattle6d.dynamics.state import velocity_world
+from rattle6d.loop.components import build_components, build_local_planner
+from rattle6d.loop.local_step import LocalStep
+from rattle6d.scenario import load_scenario
 
-    def threadpool_limits(_n):
-        return nullcontext()
-
-
-from rattle6d.estimation.coordinates import ParameterCoordinates
-from rattle6d.estimation.fisher import FisherModel, fisher_information
-from rattle6d.model.mode import NAMES_3DOF, NAMES_6DOF
-from rattle6d.model.parameters import InertialParameters
-from rattle6d.planning.information import criterion_value
-from rattle6d.planning.local import LocalPlanner
-from rattle6d.planning.local_constraints import BoxKeepIn, sphere_keep_out
-from rattle6d.planning.local_settings import LocalPlannerConfig
-
-TWIST_STD = (0.002, 0.002)
-CASES = {
-    "granite": {
-        "body": InertialParameters(31.368, [0.0, -0.1147, 0.0], np.diag([0.9, 0.9, 0.9818])),
-        "names": NAMES_3DOF,
-        "std": [0.1, 0.02, 0.02, 0.2],
-        "x0": np.zeros(6),
-        "offset": np.array([0.3, 0.2, 0.0, 0.0, 0.0, 0.0]),
-        "constraints": lambda: [
-            sphere_keep_out([0.15, 0.1], 0.04),
-            BoxKeepIn([-2.0, -2.0], [2.0, 2.0]),
-        ],
-        "gamma": 1000.0,
-    },
-    "iss": {
-        "body": InertialParameters(
-            15.27,
-            [0.01, -0.02, 0.03],
-            [[0.30, 0.01, -0.01], [0.01, 0.35, 0.005], [-0.01, 0.005, 0.32]],
-        ),
-        "names": NAMES_6DOF,
-        "std": [0.1, 0.02, 0.02, 0.02, 0.2, 0.2, 0.2, 0.05, 0.05, 0.05],
-        "x0": np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(6)],
-        "offset": np.r_[0.3, 0.2, 0.1, 0, 0, 0, 0, np.zeros(6)],
-        "constraints": lambda: [sphere_keep_out([0.15, 0.1, 0.05], 0.04)],
-        "gamma": 100.0,
-    },
-}
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _stats(values):
@@ -79,122 +46,92 @@ def _stats(values):
     }
 
 
-def _waypoint(x, offset):
-    w = x + offset
-    w[7:] = 0.0 if x.size == 13 else w[7:]
-    if x.size == 13:
-        w[3:7] = x[3:7] / np.linalg.norm(x[3:7])
-    else:
-        w[3:6] = 0.0
-    return w
-
-
-def bench_case(mode, solver, repeats, overrides):
-    case = CASES[mode]
-    coords = ParameterCoordinates(mode, case["names"], case["body"])
-    eta = coords.from_parameters(case["body"])
-    std = np.asarray(case["std"])
-    prior, w = np.diag(1 / std**2), 1 / std**2
-    cfg = LocalPlannerConfig(mode=mode, solver=solver, measurement_std=TWIST_STD, **overrides)
+def bench_scenario(name: str, repeats: int, overrides: list[str]) -> dict:
+    scenario = load_scenario(ROOT / "scenarios" / f"{name}.toml", overrides)
+    c = build_components(scenario)
+    mode, n = scenario.mode, scenario.mode.n_lin
+    x0 = c.simulator.state
+    gplan = c.global_planner.solve(
+        x0[:n], velocity_world(mode, x0), scenario.goal, seed=scenario.global_planner.seed
+    )
+    if not gplan.solved:
+        raise SystemExit(f"{name}: no global plan ({gplan.message})")
     t0 = time.perf_counter()
-    planner = LocalPlanner(cfg, case["constraints"](), parameter_map=coords.to_named_fn)
+    step = LocalStep(
+        scenario,
+        c.global_planner,
+        c.estimator,
+        lambda gp: build_local_planner(scenario, c.robot, gp),
+    )
     build_s = time.perf_counter() - t0
-    fisher = FisherModel(coords, TWIST_STD)
-    nv = 6 if mode == "iss" else 3
-    tw = slice(7, 13) if mode == "iss" else slice(3, 6)
+    planner = step.planner
+    est = c.estimator.estimate()
+    (states, _), prior, gamma0 = step.planner_inputs(0.0, x0, gplan, est)
+    waypoint = states[-1]
     out = {
-        "mode": mode,
-        "solver": solver,
+        "scenario": name,
+        "mode": mode.name,
         "build_s": build_s,
         "formulation": planner.formulation,
-        "stage_states": (
-            planner.model.nz_exact if planner.formulation == "exact" else planner.model.nz_projected
-        ),
-        "config": overrides,
+        "overrides": overrides,
     }
     criteria = {}
-    for gamma in (0.0, case["gamma"]):
-        key = f"gamma_{gamma:g}"
-        cold_t, cold_it, ok = [], [], 0
-        x0 = case["x0"]
-        xg = _waypoint(x0, case["offset"])
+    rng = np.random.default_rng(0)
+    for gamma in (0.0, gamma0):
+        cold_t, cold_it, cold_ok = [], [], 0
         plan = None
         for _ in range(repeats):
-            plan = planner.plan(x0, xg, eta, prior, gamma, weights=w, warm_start=False)
+            planner.reset()
+            plan = planner.plan(x0, waypoint, est.named, prior, gamma)
             cold_t.append(plan.solve_time_s)
             cold_it.append(plan.iterations)
-            ok += plan.success
-        f = fisher_information(fisher, plan.states[:, tw].T, plan.inputs.T, eta, plan.dt_s)
-        criteria[gamma] = criterion_value(prior + f, w, "A")
-        effort = float(np.sum(plan.inputs**2))
+            cold_ok += plan.success
+        criteria[gamma] = plan.criterion
         warm_t, warm_it, warm_ok = [], [], 0
-        rng = np.random.default_rng(0)
-        eta_k = eta.copy()
+        named = est.named.copy()
         for _ in range(repeats):
             x_now = plan.states[3].copy()
-            x_now[tw] += rng.normal(scale=1e-4, size=nv)
-            eta_k = eta_k + 0.01 * np.abs(eta_k).clip(1e-3) * rng.normal(size=eta.size) * 0.3
-            plan = planner.plan(
-                x_now, _waypoint(x_now, case["offset"]), eta_k, prior, gamma, weights=w
-            )
+            x_now[mode.twist] += rng.normal(scale=1e-4, size=mode.nv)
+            named = named * (1 + 0.003 * rng.normal(size=named.size))
+            plan = planner.plan(x_now, waypoint, named, prior, gamma)
             warm_t.append(plan.solve_time_s)
             warm_it.append(plan.iterations)
             warm_ok += plan.success
+        key = f"gamma_{gamma:g}"
         out[key] = {
             "cold_ms": _stats(np.array(cold_t) * 1e3),
             "cold_iterations": _stats(cold_it),
-            "cold_success": ok / repeats,
+            "cold_success": cold_ok / repeats,
             "warm_ms": _stats(np.array(warm_t) * 1e3),
             "warm_iterations": _stats(warm_it),
             "warm_success": warm_ok / repeats,
-            "criterion_A": criteria[gamma],
-            "input_effort": effort,
+            "criterion": criteria[gamma],
         }
         print(
-            f"{mode:7s} {solver:6s} gamma={gamma:<6g} cold {np.median(cold_t) * 1e3:7.1f} ms "
+            f"{name:18s} gamma={gamma:<6g} cold {np.median(cold_t) * 1e3:7.1f} ms "
             f"(p95 {np.percentile(cold_t, 95) * 1e3:7.1f}, it {np.median(cold_it):4.0f}, "
-            f"ok {ok}/{repeats})  warm {np.median(warm_t) * 1e3:7.1f} ms "
+            f"ok {cold_ok}/{repeats})  warm {np.median(warm_t) * 1e3:7.1f} ms "
             f"(p95 {np.percentile(warm_t, 95) * 1e3:7.1f}, it {np.median(warm_it):4.0f}, "
-            f"ok {warm_ok}/{repeats})  tr(W CRLB) {criteria[gamma]:.4g}",
+            f"ok {warm_ok}/{repeats})  criterion {criteria[gamma]:.4g}",
             flush=True,
         )
-    out["criterion_ratio"] = criteria[case["gamma"]] / criteria[0.0]
+    out["criterion_ratio"] = criteria[gamma0] / criteria[0.0] if gamma0 > 0 else 1.0
     print(
-        f"{mode:7s} {solver:6s} info gain: tr(W CRLB) gamma>0 / gamma=0 = "
-        f"{out['criterion_ratio']:.3f} (build {build_s:.1f} s)",
+        f"{name:18s} information: criterion gamma>0 / gamma=0 = {out['criterion_ratio']:.3f} "
+        f"(planner build {build_s:.1f} s)",
         flush=True,
     )
     return out
 
 
-def _parse_overrides(items):
-    out = {}
-    for item in items or []:
-        key, value = item.split("=", 1)
-        for cast in (int, float):
-            try:
-                value = cast(value)
-                break
-            except ValueError:
-                continue
-        out[key] = None if value == "None" else value
-    return out
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--modes", nargs="+", default=["granite", "iss"])
-    ap.add_argument("--solvers", nargs="+", default=["fatrop", "ipopt"])
+    ap.add_argument("--scenarios", nargs="+", default=["granite_payload", "iss_jpm_cargo"])
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--set", nargs="*", default=[], help="scenario overrides section.key=value")
     ap.add_argument("--out", default="tools/out/bench_local.json")
-    ap.add_argument("--set", nargs="*", help="LocalPlannerConfig overrides key=value")
     args = ap.parse_args()
-    overrides = _parse_overrides(args.set)
-    results = []
-    with threadpool_limits(1):
-        for mode in args.modes:
-            for solver in args.solvers:
-                results.append(bench_case(mode, solver, args.repeats, overrides))
+    results = [bench_scenario(name, args.repeats, args.set) for name in args.scenarios]
     path = Path(args.out)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(results, indent=2))

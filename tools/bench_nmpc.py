@@ -1,14 +1,17 @@
-"""Benchmark of the tracking NMPC: RTI (ProxQP) vs ipopt fully converged, same run.
+"""Benchmark of the tracking NMPC the loop runs: RTI (ProxQP) vs ipopt fully converged.
 
-6-DOF ISS cargo robot, N = 20, dt = 0.1 s, closed loop on the truth simulator
-(rattle6d.sim, default settings: arm servo, actuator lag, sensor noise) with a 20 %
-parameter error in the controller (mass -20 %, CoM x0.8, inertia +20 %). The two
+The controller, its settings and limits and the truth simulator are built by the
+component factory from a scenario (default ``iss_jpm_cargo``: 6-DOF cargo robot,
+N = 20, dt = 0.1 s; arm servo, actuator lag, sensor noise), exactly as
+``rattle6d run`` builds them; the controller gets a 20 % parameter error (mass
+-20 %, CoM x0.8, inertia +20 %). The two
 controllers run side by side, interleaved step by step, each on its own simulator
 with the same seed, so both see the same machine load; then the RTI runs once more
 alone (no ipopt between its steps evicting its data from the caches). Prints wall
 and CPU (thread) time per step, median / p99, the tracking errors, and writes JSON.
 
-    /work/venv/bin/python tools/bench_nmpc.py --steps 300 --out tools/out/bench_nmpc.json
+    /work/venv/bin/python tools/bench_nmpc.py --steps 300 [--scenario iss_jpm_cargo]
+        [--set controller.horizon_steps=20 ...] [--out tools/out/bench_nmpc.json]
 """
 
 from __future__ import annotations
@@ -21,17 +24,21 @@ import argparse
 import json
 import platform
 import time
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
-from rattle6d.control import NmpcSettings, RtiController, TrackingModel
+from rattle6d.control import RtiController
 from rattle6d.control.condensing import condense
 from rattle6d.control.converged import IpoptController
 from rattle6d.dynamics import FreeFlyerDynamics
+from rattle6d.loop.components import build_controller, build_simulator
 from rattle6d.model.parameters import InertialParameters
 from rattle6d.model.robot import load_robot
-from rattle6d.model.spec import URDF_DIR, RobotSpec
-from rattle6d.sim import TruthSimulator
+from rattle6d.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
 
 try:  # optional: threadpoolctl limits BLAS threads even if numpy was imported before
     from threadpoolctl import threadpool_limits
@@ -65,35 +72,36 @@ def summary(times_s):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=300)
-    parser.add_argument("--horizon", type=int, default=20)
+    parser.add_argument("--scenario", default="iss_jpm_cargo")
     parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--set", nargs="*", default=[], help="overrides section.key=value")
     parser.add_argument("--out", default="tools/out/bench_nmpc.json")
-    parser.add_argument("--no-compile", action="store_true", help="CasADi VM, no gcc")
     args = parser.parse_args()
 
-    robot = load_robot(RobotSpec(mode="iss", attachments=(URDF_DIR / "cargo_bag.urdf",), payload=0))
+    scenario = load_scenario(ROOT / "scenarios" / f"{args.scenario}.toml", args.set)
+    if scenario.mode.planar:
+        raise SystemExit("the NMPC benchmark runs a 6-DOF scenario")
+    robot = load_robot(scenario.robot)
     truth = robot.parameters
     estimate = InertialParameters(
         truth.mass_kg * 0.8, truth.com_body_m * 0.8, truth.inertia_com_kgm2 * 1.2
     )
     theta = estimate.named()
-    dyn = FreeFlyerDynamics("iss", "named")
-    settings = NmpcSettings(horizon_steps=args.horizon, compile=not args.no_compile)
+    dyn = FreeFlyerDynamics(scenario.mode, "named")
+    settings = scenario.controller
     t0 = time.perf_counter()
-    model = TrackingModel(dyn, compile=settings.compile)
+    rti = build_controller(scenario, dyn)  # the loop's controller
     t_model = time.perf_counter() - t0
-    rti = RtiController(dyn, settings, model)
-    baseline_settings = NmpcSettings(
-        horizon_steps=args.horizon, time_budget_s=10.0, compile=settings.compile
-    )
-    ipopt = IpoptController(dyn, baseline_settings, model)
-    n = args.horizon
+    model = rti.model
+    baseline_settings = replace(settings, time_budget_s=10.0)
+    ipopt = IpoptController(dyn, baseline_settings, scenario.limits, model)
+    n = settings.horizon_steps
     x0 = np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(6)]
     x_ref, u_ref = reference(dyn, theta, x0, args.steps + n, settings.dt_s)
     start = dyn.integrate(x0, np.r_[0.03, -0.02, 0.01, 0.1, -0.05, 0.05, np.zeros(6)])
     runs = {}
     for name, ctl in (("rti", rti), ("ipopt", ipopt)):
-        sim = TruthSimulator(robot, seed=args.seed)
+        sim = build_simulator(scenario, robot, args.seed)
         sim.reset(start)
         runs[name] = {
             "ctl": ctl,
@@ -119,8 +127,8 @@ def main() -> None:
             run["err"].append(r)
 
     # RTI alone (no ipopt between its steps to evict its data from the caches).
-    alone = RtiController(dyn, settings, model)
-    sim = TruthSimulator(robot, seed=args.seed)
+    alone = RtiController(dyn, settings, scenario.limits, model)
+    sim = build_simulator(scenario, robot, args.seed)
     sim.reset(start)
     meas, cpu_alone = sim.measure().state, []
     for k in range(args.steps):
@@ -132,7 +140,7 @@ def main() -> None:
     # Same-state comparison: the converged solution from states the RTI loop visited,
     # against the first input the RTI applied there (every 10th step, after 10 steps).
     same_state = []
-    probe = IpoptController(dyn, baseline_settings, model)
+    probe = IpoptController(dyn, baseline_settings, scenario.limits, model)
     for k in range(10, args.steps, 10):
         probe.reset()
         xk = runs["rti"]["inputs"][k]
@@ -165,14 +173,16 @@ def main() -> None:
             else "OPENBLAS_NUM_THREADS=1",
         },
         "problem": {
-            "mode": "iss",
+            "scenario": args.scenario,
+            "overrides": args.set,
+            "mode": scenario.mode.name,
             "horizon": n,
             "dt_s": settings.dt_s,
             "steps": args.steps,
             "parameter_error": 0.2,
             "compiled": model.compiled,
             "model_build_s": t_model,
-            "plant": "rattle6d.sim.TruthSimulator",
+            "plant": "rattle6d.sim.TruthSimulator (the scenario's simulator settings)",
         },
     }
     for name, run in runs.items():

@@ -23,12 +23,9 @@ from rattle6d.control.result import ControllerStats, ControlStatus, ControlStep
 from rattle6d.control.settings import NmpcSettings
 from rattle6d.control.tracking_model import TrackingModel
 from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
-from rattle6d.exceptions import ParameterError, Rattle6dError
+from rattle6d.exceptions import ControlInputError, ParameterError
+from rattle6d.model.limits import Limits
 from rattle6d.model.parameters import InertialParameters
-
-
-class ControlInputError(Rattle6dError):
-    """A controller was called with arrays of the wrong shape."""
 
 
 @dataclass(frozen=True)
@@ -47,6 +44,7 @@ class TrackingController(abc.ABC):
     Attributes:
         dynamics: The prediction model.
         settings: :class:`NmpcSettings`.
+        limits: Actuator limits (the input box).
         model: The shared :class:`TrackingModel` (stage Functions, built once).
         u_max: Symmetric input bound (nu,).
         stats: :class:`ControllerStats` since construction or :meth:`reset`.
@@ -58,16 +56,18 @@ class TrackingController(abc.ABC):
         self,
         dynamics: FreeFlyerDynamics,
         settings: NmpcSettings | None = None,
+        limits: Limits | None = None,
         model: TrackingModel | None = None,
     ) -> None:
         self.dynamics = dynamics
         self.settings = settings or NmpcSettings()
+        self.limits = limits or Limits()
         if model is not None and model.dynamics is not dynamics:
             raise ControlInputError("the TrackingModel was built on another dynamics object")
         self.model = model or TrackingModel(dynamics, compile=self.settings.compile)
         self.mode = dynamics.mode
         self.n = self.settings.horizon_steps
-        self.u_max = self.settings.input_bound(self.mode)
+        self.u_max = self.limits.wrench_bound(self.mode)
         w = self.settings.weights
         q = w.state_diagonal(self.mode)
         self.q_stage = np.tile(q, (self.n, 1))

@@ -20,6 +20,7 @@ from rattle6d.control.result import ControlStatus
 from rattle6d.control.settings import NmpcSettings
 from rattle6d.control.tracking_model import TrackingModel
 from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
+from rattle6d.model.limits import Limits
 
 _INFEASIBLE = {"Infeasible_Problem_Detected", "Restoration_Failed"}
 
@@ -36,11 +37,12 @@ class IpoptController(TrackingController):
         self,
         dynamics: FreeFlyerDynamics,
         settings: NmpcSettings | None = None,
+        limits: Limits | None = None,
         model: TrackingModel | None = None,
         tol: float = 1e-8,
         max_iter: int = 200,
     ) -> None:
-        super().__init__(dynamics, settings, model)
+        super().__init__(dynamics, settings, limits, model)
         d, n = dynamics, self.n
         nx, nu = d.nx, d.nu
         xs = [ca.SX.sym(f"x{k}", nx) for k in range(n + 1)]

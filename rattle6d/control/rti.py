@@ -27,6 +27,7 @@ from rattle6d.control.result import ControlStatus
 from rattle6d.control.settings import NmpcSettings
 from rattle6d.control.tracking_model import TrackingModel
 from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
+from rattle6d.model.limits import Limits
 
 _QP_STATUS = {
     proxqp.QPSolverOutput.PROXQP_SOLVED: ControlStatus.SOLVED,
@@ -46,9 +47,10 @@ class RtiController(TrackingController):
         self,
         dynamics: FreeFlyerDynamics,
         settings: NmpcSettings | None = None,
+        limits: Limits | None = None,
         model: TrackingModel | None = None,
     ) -> None:
-        super().__init__(dynamics, settings, model)
+        super().__init__(dynamics, settings, limits, model)
         d, n = dynamics, self.n
         x0 = ca.MX.sym("x0", d.nx)
         u = ca.MX.sym("U", d.nu, n)

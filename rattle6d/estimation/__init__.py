@@ -4,7 +4,7 @@ from rattle6d.estimation.coordinates import ParameterCoordinates
 from rattle6d.estimation.crlb import Efficiency, crlb, efficiency
 from rattle6d.estimation.ekf import EkfCounters, Estimate, ParameterEkf, UpdateReport
 from rattle6d.estimation.fisher import FisherModel, fisher_information, twist_of_states
-from rattle6d.estimation.settings import EkfSettings
+from rattle6d.estimation.settings import EkfSettings, NoiseModel
 from rattle6d.estimation.twist_model import TwistModel
 
 __all__ = [
@@ -13,6 +13,7 @@ __all__ = [
     "EkfSettings",
     "Estimate",
     "FisherModel",
+    "NoiseModel",
     "ParameterCoordinates",
     "ParameterEkf",
     "TwistModel",

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rattle6d.estimation.settings import EkfSettings
+from rattle6d.estimation.settings import EkfSettings, NoiseModel
 from rattle6d.exceptions import EstimationError
 from rattle6d.model.parameters import InertialParameters
 
@@ -76,6 +76,7 @@ def posterior_crlb(
     mode: str,
     prior: InertialParameters,
     settings: EkfSettings,
+    noise: NoiseModel,
     twists: np.ndarray,
     wrenches: np.ndarray,
     dts: np.ndarray,
@@ -92,9 +93,10 @@ def posterior_crlb(
     random walk, so ``tr(P) / tr(PCRLB)`` close to 1 means an efficient filter.
 
     Args:
-        mode: ``"iss"`` or ``"granite"``.
+        mode: The mode.
         prior: The filter's prior body (its covariance is the prior information).
-        settings: The filter's settings (noise model).
+        settings: The filter's settings.
+        noise: The filter's noise model.
         twists: ``(N+1) x nv`` true twists at the measurement times.
         wrenches: ``N x nu`` commands held over each interval.
         dts: ``N`` intervals [s].
@@ -105,7 +107,7 @@ def posterior_crlb(
     """
     from rattle6d.estimation.ekf import ParameterEkf
 
-    ekf = ParameterEkf(mode, prior, settings)
+    ekf = ParameterEkf(mode, prior, settings, noise)
     eta_true = ekf.coordinates.from_parameters(truth)
     twists = np.asarray(twists, dtype=float)
     ekf.update(twists[0])

@@ -44,7 +44,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from rattle6d.estimation.coordinates import ParameterCoordinates
-from rattle6d.estimation.settings import EkfSettings, resolved_std
+from rattle6d.estimation.settings import EkfSettings, NoiseModel, resolved_std
 from rattle6d.estimation.twist_model import TwistModel
 from rattle6d.exceptions import EstimationError
 from rattle6d.model.mode import NAMES_3DOF, NAMES_6DOF, ModeSpec, mode_spec
@@ -125,14 +125,20 @@ class ParameterEkf:
         mode: The mode (:class:`~rattle6d.model.mode.ModeSpec` or its name).
         prior: Initial estimate of the body (also holds the parameters not estimated).
         settings: Filter settings.
+        noise: What the filter assumes about its sensor and actuators.
     """
 
     def __init__(
-        self, mode: ModeSpec | str, prior: InertialParameters, settings: EkfSettings | None = None
+        self,
+        mode: ModeSpec | str,
+        prior: InertialParameters,
+        settings: EkfSettings,
+        noise: NoiseModel,
     ):
         mode = mode_spec(mode)
-        self.settings = s = settings or EkfSettings()
-        estimated = s.estimated or mode.default_estimated
+        self.settings = s = settings
+        self.noise = n = noise
+        estimated = s.parameters or mode.default_estimated
         self.coordinates = ParameterCoordinates(mode, estimated, prior)
         self.model = TwistModel(self.coordinates)
         self.mode = mode
@@ -142,20 +148,18 @@ class ParameterEkf:
         prior_std, walk = resolved_std(s, prior, self.names)
         self.prior_covariance = self.coordinates.covariance_from_named_std(prior, prior_std)
         self.walk_rate = self.coordinates.covariance_from_named_std(prior, walk)
-        self.meas_var = (
-            mode.axis_values(s.velocity_noise_std_mps, s.angular_rate_noise_std_radps) ** 2
-        )
+        self.meas_var = mode.axis_values(n.velocity_std_mps, n.angular_rate_std_radps) ** 2
         self.R = np.diag(self.meas_var)
-        self.wrench_var = mode.axis_values(s.force_noise_std_N, s.torque_noise_std_Nm) ** 2
+        self.wrench_var = mode.axis_values(n.force_std_N, n.torque_std_Nm) ** 2
         self.twist_density_var = mode.axis_values(*s.twist_noise_density) ** 2
         self.gate = s.chi2_gate if s.chi2_gate is not None else float(chi2.ppf(0.999, self.nv))
         self._prior_eta = self.coordinates.from_parameters(prior)
         self._limit = None
-        if s.wrench_limit is not None:
-            self._limit = np.asarray(s.wrench_limit, dtype=float).ravel()
+        if n.wrench_limit is not None:
+            self._limit = np.asarray(n.wrench_limit, dtype=float).ravel()
             if self._limit.shape[0] != self.nv or np.any(~(self._limit > 0)):
                 raise EstimationError(
-                    f"EKF wrench_limit must hold {self.nv} positive bounds, got {s.wrench_limit}"
+                    f"EKF wrench_limit must hold {self.nv} positive bounds, got {n.wrench_limit}"
                 )
         self._setup_buffers()
         self.reset(prior)
@@ -207,7 +211,7 @@ class ParameterEkf:
     # ---- filter ----------------------------------------------------------------------------
     def _lagged_wrench(self, wrench: np.ndarray, dt_s: float) -> np.ndarray:
         """Mean over the step of the command through the known first-order lag."""
-        tau = self.settings.actuator_time_constant_s
+        tau = self.noise.actuator_time_constant_s
         if tau <= 0:
             self._u_lag = wrench.copy()
             return wrench
@@ -252,9 +256,9 @@ class ParameterEkf:
         f = self._f
         f[:nv, :nv] = a
         f[:nv, nv:] = g
-        s = self.settings
-        wvar = self.wrench_var + (s.multiplicative_noise_std * u) ** 2
-        corr = min(1.0, s.wrench_noise_correlation_s / dt_s) if s.wrench_noise_correlation_s else 0
+        n = self.noise
+        wvar = self.wrench_var + (n.multiplicative_std * u) ** 2
+        corr = min(1.0, n.wrench_correlation_s / dt_s) if n.wrench_correlation_s else 0
         q = np.zeros((self.n, self.n))
         q[:nv, :nv] = (b * wvar) @ b.T * corr + np.diag(self.twist_density_var * dt_s)
         q[nv:, nv:] = self.walk_rate * dt_s

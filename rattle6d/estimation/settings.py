@@ -1,96 +1,147 @@
-"""Settings of the parameter EKF (frozen dataclass) and defaults.
+"""Settings of the parameter EKF (scenario section ``[estimator]``) and its noise model.
 
-Measurement and wrench noise default to the truth simulator's defaults
-(:mod:`rattle6d.sim.settings`), so a filter built with defaults matches the
-default sensor model.
+:class:`EkfSettings` holds the filter's design choices (what to estimate, the
+prior, the random walk, the gate); :class:`NoiseModel` what the filter assumes
+about its sensor and actuators. The noise model has no defaults of its own:
+the component factory derives it from the truth simulator's settings
+(:func:`rattle6d.loop.components.filter_noise`), so the filter and the plant
+it runs against cannot drift apart.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from rattle6d.exceptions import EstimationError
-from rattle6d.model.mode import NAMES_3DOF, NAMES_6DOF
+from rattle6d.exceptions import EstimationError, SettingsError
+from rattle6d.model.mode import NAMES_6DOF, ModeSpec
 from rattle6d.model.parameters import InertialParameters
+from rattle6d.settings import Settings, setting
 
-#: Parameters estimated when the settings name none.
-DEFAULT_ESTIMATED = {"granite": NAMES_3DOF, "iss": NAMES_6DOF}
+#: 6-DOF inertia entries estimated together (the Cholesky coordinates couple them).
+INERTIA_GROUPS = (("Ixx", "Iyy", "Izz"), ("Ixy", "Ixz", "Iyz"))
+#: Random-walk density of a parameter not named in ``random_walk_std``, as a
+#: fraction of its prior std per sqrt(s).
+RANDOM_WALK_FRACTION = 1e-4
 
 
 @dataclass(frozen=True)
-class EkfSettings:
+class EkfSettings(Settings):
     """Parameter EKF settings.
 
     Attributes:
-        estimated: Named parameters to estimate (``None``: all of the mode, i.e.
-            ``m, cx, cy, Izz`` on granite, the 10 of ``NAMES_6DOF`` on the ISS).
-        prior_std: Prior standard deviation per named parameter (SI units);
-            missing ones default by :func:`default_prior_std`.
-        random_walk_std: Random-walk density per named parameter [unit / sqrt(s)];
-            missing ones default to ``1e-4`` times the prior std.
-        velocity_noise_std_mps: Twist measurement noise, linear [m/s].
-        angular_rate_noise_std_radps: Twist measurement noise, angular [rad/s].
-        force_noise_std_N: Additive noise of the applied force per axis [N].
-        torque_noise_std_Nm: Additive noise of the applied torque per axis [N m].
-        multiplicative_noise_std: Relative noise of the applied wrench.
-        wrench_noise_correlation_s: Correlation time of the wrench noise [s] (the
-            simulator's internal step for white noise per step).
-        twist_noise_density: Extra twist process noise (unmodelled effects: friction,
-            arm flexibility), linear [m/s/sqrt(s)] and angular [rad/s/sqrt(s)].
-        actuator_time_constant_s: Known first-order lag of the actuators [s]; the
-            filter runs the command through it (0: none).
-        wrench_limit: Known per-axis saturation of the command (length nu), or
-            ``None``; the filter clips the command like the actuators do.
-        chi2_gate: Innovation NIS above which a measurement is rejected
-            (``None``: the 99.9 % quantile of chi-square with the twist size).
+        parameters: Named parameters to estimate; none: all of the mode
+            (``m, cx, cy, Izz`` on the table, the 10 of ``NAMES_6DOF`` on the ISS).
+            In 6-DOF the inertia entries go by groups (``Ixx, Iyy, Izz``;
+            ``Ixy, Ixz, Iyz``).
+        initial_guess: What the robot believes before learning, per named parameter
+            (inertia about the CoM) [kg, m, kg m^2]; parameters not named keep the
+            values of the robot proper (its own body, without the payload).
+        prior_std: Prior standard deviation per estimated parameter (SI units); missing
+            ones: 30 % of m and of each principal moment, 5 cm on the CoM offsets,
+            10 % of the largest moment on the products of inertia.
+        random_walk_std: Random-walk density per estimated parameter
+            [unit / sqrt(s)]; missing ones: 1e-4 times the prior std.
+        chi2_gate: Innovation NIS above which a twist measurement is rejected; none:
+            the 99.9 % quantile of chi-square with the twist size.
         max_consecutive_rejections: After this many rejections in a row the next
             measurement is accepted by re-synchronising the twist (never the
             parameters).
+        twist_noise_density: Extra twist process noise for effects the filter does
+            not model (friction, arm flexibility), linear [m/s/sqrt(s)] and angular
+            [rad/s/sqrt(s)].
     """
 
-    estimated: tuple[str, ...] | None = None
-    prior_std: dict[str, float] = field(default_factory=dict)
-    random_walk_std: dict[str, float] = field(default_factory=dict)
-    velocity_noise_std_mps: float = 0.001
-    angular_rate_noise_std_radps: float = 0.001
-    force_noise_std_N: float = 0.005
-    torque_noise_std_Nm: float = 0.0005
-    multiplicative_noise_std: float = 0.0
-    wrench_noise_correlation_s: float = 1.0 / 250.0
-    twist_noise_density: tuple[float, float] = (2e-5, 2e-5)
-    actuator_time_constant_s: float = 0.05
-    wrench_limit: tuple[float, ...] | None = None
-    chi2_gate: float | None = None
-    max_consecutive_rejections: int = 25
+    parameters: tuple[str, ...] | None = setting(None, choices=NAMES_6DOF, nullable=True)
+    initial_guess: dict[str, float] = setting(factory=dict, keys=NAMES_6DOF)
+    prior_std: dict[str, float] = setting(factory=dict, keys=NAMES_6DOF, gt=0.0)
+    random_walk_std: dict[str, float] = setting(factory=dict, keys=NAMES_6DOF, ge=0.0)
+    chi2_gate: float | None = setting(None, gt=0.0, nullable=True, finite=False)
+    max_consecutive_rejections: int = setting(25, ge=1, le=100000)
+    twist_noise_density: tuple[float, float] = setting((2e-5, 2e-5), ge=0.0, length=(2,))
 
-    def __post_init__(self) -> None:
-        for name in ("velocity_noise_std_mps", "angular_rate_noise_std_radps"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise EstimationError(f"EKF {name} must be finite and > 0, got {value}")
-        for name in (
-            "force_noise_std_N",
-            "torque_noise_std_Nm",
-            "multiplicative_noise_std",
-            "wrench_noise_correlation_s",
-            "actuator_time_constant_s",
-        ):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise EstimationError(f"EKF {name} must be finite and >= 0, got {value}")
-        if self.chi2_gate is not None and not self.chi2_gate > 0:
-            raise EstimationError(f"EKF chi2_gate must be > 0 or None, got {self.chi2_gate}")
+    def check(self) -> None:
+        """Distinct parameters; positive guesses of mass and principal moments."""
+        if self.parameters is not None:
+            if not self.parameters:
+                raise SettingsError("parameters", "must name at least one parameter", [])
+            if len(set(self.parameters)) != len(self.parameters):
+                raise SettingsError("parameters", "must be distinct", list(self.parameters))
+        for name in ("m", "Ixx", "Iyy", "Izz"):
+            if name in self.initial_guess and not self.initial_guess[name] > 0:
+                raise SettingsError(
+                    f"initial_guess.{name}", "must be > 0", self.initial_guess[name]
+                )
+
+    def check_mode(self, mode: ModeSpec) -> None:
+        """Refuse what the mode cannot estimate (raises :class:`SettingsError`).
+
+        Estimated parameters must belong to the mode, 6-DOF inertia entries go by
+        groups, and priors / random walks name estimated parameters only.
+        """
+        names = self.parameters or mode.default_estimated
+        for i, n in enumerate(names):
+            if n not in mode.parameter_names:
+                allowed = ", ".join(mode.parameter_names)
+                raise SettingsError(f"parameters[{i}]", f"must be one of {allowed}", n)
+        if not mode.planar:
+            for group in INERTIA_GROUPS:
+                hit = set(names).intersection(group)
+                if hit and len(hit) != 3:
+                    raise SettingsError(
+                        "parameters",
+                        f"must hold all or none of {', '.join(group)} (6-DOF inertia groups)",
+                        list(names),
+                    )
+        for key in ("prior_std", "random_walk_std"):
+            for n in getattr(self, key):
+                if n not in names:
+                    raise SettingsError(
+                        f"{key}.{n}", f"is not estimated (estimated: {', '.join(names)})"
+                    )
+
+    def initial_body(self, nominal: InertialParameters) -> InertialParameters:
+        """The filter's initial body: :attr:`initial_guess` over ``nominal``'s values.
+
+        Raises:
+            ParameterError: The guess is not a physical body (e.g. triangle inequality).
+        """
+        named = dict(zip(NAMES_6DOF, nominal.named(), strict=True))
+        named.update({k: float(v) for k, v in self.initial_guess.items()})
+        return InertialParameters.from_named(np.array([named[n] for n in NAMES_6DOF]))
+
+
+@dataclass(frozen=True)
+class NoiseModel(Settings):
+    """What the filter assumes about its sensor and actuators (no defaults).
+
+    Attributes:
+        velocity_std_mps: Twist measurement noise, linear [m/s].
+        angular_rate_std_radps: Twist measurement noise, angular [rad/s].
+        force_std_N: Additive noise of the applied force per axis [N].
+        torque_std_Nm: Additive noise of the applied torque per axis [N m].
+        multiplicative_std: Relative noise of the applied wrench.
+        wrench_correlation_s: Correlation time of the wrench noise [s] (the
+            simulator's internal step for noise white per step).
+        actuator_time_constant_s: Known first-order lag of the actuators [s]; the
+            filter runs the command through it (0: none).
+        wrench_limit: Known per-axis saturation of the command (the mode's wrench
+            layout), or none; the filter clips the command as the actuators do.
+    """
+
+    velocity_std_mps: float = setting(gt=0.0)
+    angular_rate_std_radps: float = setting(gt=0.0)
+    force_std_N: float = setting(ge=0.0)
+    torque_std_Nm: float = setting(ge=0.0)
+    multiplicative_std: float = setting(ge=0.0)
+    wrench_correlation_s: float = setting(ge=0.0)
+    actuator_time_constant_s: float = setting(ge=0.0)
+    wrench_limit: tuple[float, ...] | None = setting(gt=0.0, nullable=True)
 
 
 def default_prior_std(prior: InertialParameters, names: tuple[str, ...]) -> dict[str, float]:
-    """Default prior std per named parameter.
-
-    30 % of m and of each principal moment, 5 cm on the CoM offsets, 10 % of the
-    largest moment on the products of inertia.
-    """
+    """Default prior std per named parameter (see :attr:`EkfSettings.prior_std`)."""
     named = dict(zip(NAMES_6DOF, prior.named(), strict=True))
     i_max = max(named["Ixx"], named["Iyy"], named["Izz"])
     out = {}
@@ -107,19 +158,18 @@ def default_prior_std(prior: InertialParameters, names: tuple[str, ...]) -> dict
 def resolved_std(settings: EkfSettings, prior: InertialParameters, names: tuple[str, ...]):
     """Prior std and random-walk density vectors for ``names`` (defaults filled in)."""
     defaults = default_prior_std(prior, names)
-    unknown = [n for n in (*settings.prior_std, *settings.random_walk_std) if n not in NAMES_6DOF]
-    if unknown:
-        raise EstimationError(f"unknown parameter names {unknown}; allowed: {NAMES_6DOF}")
+    for key in (*settings.prior_std, *settings.random_walk_std):
+        if key not in names:
+            raise EstimationError(
+                f"estimator: '{key}' has a prior or random walk but is not estimated "
+                f"(estimated: {', '.join(names)})"
+            )
     prior_std = np.array([settings.prior_std.get(n, defaults[n]) for n in names], dtype=float)
     walk = np.array(
-        [settings.random_walk_std.get(n, 1e-4 * s) for n, s in zip(names, prior_std, strict=True)],
+        [
+            settings.random_walk_std.get(n, RANDOM_WALK_FRACTION * s)
+            for n, s in zip(names, prior_std, strict=True)
+        ],
         dtype=float,
     )
-    for what, vec in (("prior_std", prior_std), ("random_walk_std", walk)):
-        if (
-            not np.all(np.isfinite(vec))
-            or np.any(vec < 0)
-            or (what == "prior_std" and np.any(vec <= 0))
-        ):
-            raise EstimationError(f"EKF {what} must be finite and positive, got {vec}")
     return prior_std, walk

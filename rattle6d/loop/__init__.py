@@ -1,32 +1,15 @@
-"""The RATTLE closed loop and its public entry point :func:`run`."""
+"""The RATTLE closed loop: component factory, timeline, run result, entry point :func:`run`.
 
-from __future__ import annotations
-
-from rattle6d.loop.result import RunResult, summarise
-from rattle6d.scenario import Scenario
-
-
-def run(
-    scenario: Scenario, seed: int = 0, nominal: bool = False, progress=None, inject=None
-) -> RunResult:
-    """Run RATTLE end to end on a scenario.
-
-    Args:
-        scenario: A parsed scenario (:func:`rattle6d.load_scenario`).
-        seed: Seed of the simulator noise and the global planner.
-        nominal: ``True`` for the baseline: gamma = 0 everywhere.
-        progress: Optional callback ``(time_s, phase, estimate)`` per control step.
-        inject: Test hook making a layer fail (see :func:`rattle6d.loop.rattle.run_loop`).
-
-    Returns:
-        The :class:`RunResult` (call ``.write(out_dir)`` for the files).
-    """
-    from rattle6d.loop.rattle import run_loop
-
-    outcome = run_loop(scenario, seed=seed, nominal=nominal, progress=progress, inject=inject)
-    return RunResult(
-        outcome.status, summarise(outcome, scenario, seed, nominal), outcome, scenario, seed
-    )
-
+``run`` and ``RunResult`` load on first use, so the scenario layer can import
+the loop's settings (:mod:`rattle6d.loop.settings`) without loading the loop.
+"""
 
 __all__ = ["RunResult", "run"]
+
+
+def __getattr__(name: str):
+    if name in __all__:
+        from rattle6d.loop import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'rattle6d.loop' has no attribute {name!r}")

@@ -1,19 +1,22 @@
-"""The loop's local-planning step: waypoint selection, gamma, solve, fallback."""
+"""The loop's local-planning step: waypoint selection, gamma, solve, checks, fallback."""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
-from rattle6d.dynamics import FreeFlyerDynamics
-from rattle6d.dynamics.state import rotation_from_quat_xyzw
-from rattle6d.estimation.ekf import Estimate
-from rattle6d.model.robot import Robot
-from rattle6d.planning.gamma import schedule_from_scenario
-from rattle6d.scenario import Scenario
+from rattle6d.dynamics.state import quat_xyzw_from_rotation, rotation_from_quat_xyzw
+from rattle6d.estimation.ekf import Estimate, ParameterEkf
+from rattle6d.loop.world_constraints import plan_is_free
+from rattle6d.planning.gamma import GammaSchedule, build_gamma_schedule
+from rattle6d.planning.global_plan import GlobalPlan
+from rattle6d.planning.kinorrt import KinoPlanner
+from rattle6d.planning.local.outcome import Fallback
+from rattle6d.planning.local.planner import LocalPlanner
+from rattle6d.scenario.scenario import Scenario
 
 
 @dataclass(frozen=True)
@@ -41,41 +44,39 @@ class LocalStep:
     """Makes the local plans of a run (paper Fig. "algo", ``LocalInfoPlan``).
 
     Args:
-        scenario: The scenario (local planner, limits, world).
-        dynamics: The shared prediction model (named parametrisation).
-        robot: The robot (collision geometry for the smooth world constraints).
+        scenario: The scenario (local planner settings, start attitude).
+        global_planner: The global planner (world, region, exact collision checks).
+        estimator: The run's EKF (its names and covariance).
+        build_planner: ``global_planner -> LocalPlanner``: the component factory's
+            builder (called again when the world changes).
         nominal: Gamma = 0 throughout.
     """
 
     def __init__(
         self,
         scenario: Scenario,
-        dynamics: FreeFlyerDynamics,
-        robot: Robot,
+        global_planner: KinoPlanner,
+        estimator: ParameterEkf,
+        build_planner: Callable[[KinoPlanner], LocalPlanner],
         nominal: bool = False,
-        global_planner=None,
-        ekf=None,
     ) -> None:
-        self.scenario = scenario
-        self.dynamics = dynamics
-        self.robot = robot
-        self.nominal = nominal
         self.settings = scenario.local_planner
+        self.mode = scenario.mode
+        self.nominal = nominal
         self.n = self.settings.horizon_steps
         self.dt = self.settings.dt_s
-        self.mode = scenario.mode
-        self.dim = self.mode.n_lin
-        self._progress_s = 0.0
-        self._schedule = None
-        self._schedule_horizon = None
-        self._attitude0 = _start_attitude(scenario)
+        self._attitude0 = rotation_from_quat_xyzw(scenario.start.attitude_quat_xyzw)
+        self._ekf = estimator
+        self._est_index = self.mode.parameter_indices(estimator.names)
+        self._build = build_planner
         self._gplanner = global_planner
-        self._ekf = ekf
-        self._planner = self._build_planner() if global_planner is not None else None
-        self._est_index = self.mode.parameter_indices(ekf.names) if ekf is not None else []
+        self.planner = build_planner(global_planner)
+        self._progress_s = 0.0
+        self._schedule: GammaSchedule | None = None
+        self._schedule_horizon: float | None = None
         self.rejected_unsafe = 0
 
-    def replace_global_planner(self, global_planner) -> None:
+    def replace_global_planner(self, global_planner: KinoPlanner) -> None:
         """A new world (e.g. an obstacle appeared): new constraints, progress restarts.
 
         The smooth world constraints are part of the built NLP, so this is the one
@@ -84,29 +85,7 @@ class LocalStep:
         """
         self._gplanner = global_planner
         self._progress_s = 0.0
-        self._planner = self._build_planner()
-
-    def _build_planner(self):
-        """The info-aware planner, built once (its solver takes everything at run time)."""
-        from rattle6d.loop.world_constraints import inflation_radius_m, local_constraints
-        from rattle6d.planning.local import LocalPlanner
-        from rattle6d.planning.local_settings import config_from_scenario
-
-        sim = self.scenario.simulator
-        config = config_from_scenario(
-            self.scenario,
-            measurement_std=(sim.velocity_noise_std_mps, sim.angular_rate_noise_std_radps),
-            # one plan per replan period (12 s) leaves time for converged solves; the
-            # iteration-capped (RTI-like) ones gave ~15 % less information, and a capped
-            # cold iterate is not guaranteed to beat gamma = 0 (LocalPlannerConfig)
-            warm_iteration_cap=None,
-            cold_iteration_cap=0,
-        )
-        gp = self._gplanner
-        cons = local_constraints(
-            self.scenario.world, gp.region, self.dim, inflation_radius_m(self.robot, self.dim)
-        )
-        return LocalPlanner(config, cons)
+        self.planner = self._build(global_planner)
 
     # ---- gamma ---------------------------------------------------------------------------
     def gamma_at(self, t_s: float, estimate: Estimate) -> float:
@@ -121,12 +100,8 @@ class LocalStep:
     def _ensure_schedule(self, horizon_s: float) -> None:
         if self._schedule is not None and self._schedule_horizon == horizon_s:
             return
-        target = None
-        if self.settings.gamma.kind == "covariance":
-            # precision floor: a tenth of the prior std of each estimated parameter
-            prior = self.scenario.estimator.prior_std
-            target = tuple(0.1 * float(prior[n]) for n in self._ekf.names)
-        self._schedule = schedule_from_scenario(self.settings.gamma, horizon_s, target)
+        prior_std = np.sqrt(np.diag(self._named_covariance_prior()))[self._est_index]
+        self._schedule = build_gamma_schedule(self.settings.gamma, horizon_s, prior_std)
         self._schedule_horizon = horizon_s
 
     # ---- planning ------------------------------------------------------------------------
@@ -134,40 +109,40 @@ class LocalStep:
         self,
         t_s: float,
         x_now: np.ndarray,
-        gplan,
+        gplan: GlobalPlan,
         theta: np.ndarray,
         estimate: Estimate,
         fail: bool = False,
     ) -> LocalResult:
         """Local plan from ``x_now`` towards the global waypoint one horizon ahead."""
-        self._ensure_schedule(max(gplan.duration_s, 1e-6))
-        gamma = self.gamma_at(t_s, estimate)
-        self._advance_progress(gplan, x_now)
         t0 = time.perf_counter()
-        segment = self._global_segment(gplan)
-        if fail or self._planner is None:
-            why = "injected failure" if fail else "no local planner"
-            return LocalResult(*segment, (time.perf_counter() - t0) * 1e3, True, why, gamma)
+        segment, prior_information, gamma = self.planner_inputs(t_s, x_now, gplan, estimate)
+        if fail:
+            return LocalResult(*segment, (time.perf_counter() - t0) * 1e3, True, "injected", gamma)
         waypoint = segment[0][-1]
-        plan = self._planner.plan(
-            x_now, waypoint, estimate.named, self._prior_information(estimate), gamma
-        )
+        plan = self.planner.plan(x_now, waypoint, estimate.named, prior_information, gamma)
         ms = (time.perf_counter() - t0) * 1e3
-        if plan.fallback_used not in (None, "gamma_zero"):
+        if plan.fallback_used not in (None, Fallback.GAMMA_ZERO):
             # the planner's own fallbacks (shifted previous plan, braking, hold) would stall
             # the robot; the global segment is dynamically feasible and collision checked
-            return LocalResult(*segment, ms, True, f"{plan.status}: global segment", gamma)
+            return LocalResult(*segment, ms, True, f"{plan.status.value}: global segment", gamma)
         if not self._is_free(plan.states):
             self.rejected_unsafe += 1
             return LocalResult(*segment, ms, True, "unsafe plan: global segment", gamma)
-        return LocalResult(
-            plan.states,
-            plan.inputs,
-            ms,
-            not plan.success,
-            plan.fallback_used or plan.status,
-            plan.gamma,
-        )
+        status = plan.fallback_used.value if plan.fallback_used else plan.status.value
+        return LocalResult(plan.states, plan.inputs, ms, not plan.success, status, plan.gamma)
+
+    def planner_inputs(self, t_s: float, x_now: np.ndarray, gplan: GlobalPlan, estimate: Estimate):
+        """What the loop hands the local planner at ``t_s``.
+
+        Returns:
+            ``((states, inputs) of the global segment ahead, prior information,
+            gamma)``; the waypoint is the segment's last state.
+        """
+        self._ensure_schedule(max(gplan.duration_s, 1e-6))
+        gamma = self.gamma_at(t_s, estimate)
+        self._advance_progress(gplan, x_now)
+        return self._global_segment(gplan), self._prior_information(estimate), gamma
 
     def _prior_information(self, estimate: Estimate) -> np.ndarray:
         """Estimator information over the planner's full named set (paper eq. (5) prior).
@@ -184,65 +159,56 @@ class LocalStep:
         cov = self._ekf.coordinates.named_covariance(estimate.coordinates, estimate.covariance)
         return 0.5 * (cov + cov.T)
 
+    def _named_covariance_prior(self) -> np.ndarray:
+        ekf = self._ekf
+        eta0 = ekf.coordinates.from_parameters(ekf.coordinates.reference)
+        cov = ekf.coordinates.named_covariance(eta0, ekf.prior_covariance)
+        return 0.5 * (cov + cov.T)
+
     def _is_free(self, states: np.ndarray) -> bool:
-        from rattle6d.loop.world_constraints import plan_is_free
-
         gp = self._gplanner
-        return plan_is_free(gp.collision, states[:, : self.dim], self.dim, gp.z_plane_m, gp.step_m)
+        n = self.mode.n_lin
+        return plan_is_free(gp.collision, states[:, :n], n, gp.z_plane_m, gp.step_m)
 
-    def deviation_m(self, gplan, x_now: np.ndarray) -> float:
+    def deviation_m(self, gplan: GlobalPlan, x_now: np.ndarray) -> float:
         """Distance of the robot from the rest of the global plan [m]."""
+        n = self.mode.n_lin
         times, states = gplan.sample(0.5)
-        ahead = states[times >= self._progress_s - 1e-9, : self.dim]
+        ahead = states[times >= self._progress_s - 1e-9, :n]
         if not len(ahead):
             return 0.0
-        return float(np.min(np.linalg.norm(ahead - x_now[: self.dim], axis=1)))
+        return float(np.min(np.linalg.norm(ahead - x_now[:n], axis=1)))
 
-    def _advance_progress(self, gplan, x_now: np.ndarray) -> None:
+    def _advance_progress(self, gplan: GlobalPlan, x_now: np.ndarray) -> None:
         """Move the progress time to the waypoint nearest the robot (never backwards)."""
+        n = self.mode.n_lin
         times = gplan.waypoint_times_s
-        pts = gplan.waypoints[:, : self.dim]
+        pts = gplan.waypoints[:, :n]
         ahead = times >= self._progress_s - 1e-9
         if not np.any(ahead):
             return
-        d = np.linalg.norm(pts[ahead] - x_now[: self.dim], axis=1)
+        d = np.linalg.norm(pts[ahead] - x_now[:n], axis=1)
         self._progress_s = max(self._progress_s, float(times[ahead][int(np.argmin(d))]))
 
-    def _global_segment(self, gplan) -> tuple[np.ndarray, np.ndarray]:
+    def _global_segment(self, gplan: GlobalPlan) -> tuple[np.ndarray, np.ndarray]:
         """The global plan from the progress time, in the full state layout."""
         ts = self._progress_s + self.dt * np.arange(self.n + 1)
         pv = np.array([gplan.state_at(t) for t in ts])
-        mass = gplan.mass_kg
-        acc = np.diff(pv[:, self.dim :], axis=0) / self.dt
-        return self._full_states(pv), self._body_inputs(mass * acc)
+        n = self.mode.n_lin
+        acc = np.diff(pv[:, n:], axis=0) / self.dt
+        return self._full_states(pv), self._body_inputs(gplan.mass_kg * acc)
 
     def _full_states(self, pv: np.ndarray) -> np.ndarray:
-        rot = self._attitude0
-        p, v = pv[:, : self.dim], pv[:, self.dim :]
+        rot, n = self._attitude0, self.mode.n_lin
+        p, v = pv[:, :n], pv[:, n:]
+        vb = v @ rot[:n, :n]
         if self.mode.planar:
             yaw = np.arctan2(rot[1, 0], rot[0, 0])
-            vb = v @ rot[:2, :2]
             return np.column_stack([p, np.full(len(p), yaw), vb, np.zeros(len(p))])
-        q = _quat_from_rotation(rot)
-        vb = v @ rot
+        q = quat_xyzw_from_rotation(rot)
         return np.column_stack([p, np.tile(q, (len(p), 1)), vb, np.zeros((len(p), 3))])
 
     def _body_inputs(self, force_world: np.ndarray) -> np.ndarray:
-        rot = self._attitude0
-        if self.mode.planar:
-            fb = force_world @ rot[:2, :2]
-            return np.column_stack([fb, np.zeros(len(fb))])
-        return np.column_stack([force_world @ rot, np.zeros((len(force_world), 3))])
-
-    def crlb_efficiency(self, ekf, trace) -> float:
-        """tr(P_final) / tr(CRLB) along the executed trajectory (not available here)."""
-        return float("nan")
-
-
-def _start_attitude(scenario: Scenario) -> np.ndarray:
-    return rotation_from_quat_xyzw(scenario.start.attitude_quat_xyzw)
-
-
-def _quat_from_rotation(rot: np.ndarray) -> np.ndarray:
-    q = pin.Quaternion(rot)
-    return np.array([q.x, q.y, q.z, q.w])
+        rot, n = self._attitude0, self.mode.n_lin
+        fb = force_world @ rot[:n, :n]
+        return np.column_stack([fb, np.zeros((len(fb), self.mode.n_ang))])

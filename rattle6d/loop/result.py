@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rattle6d.loop.outputs import write_json_atomic
-from rattle6d.loop.rattle import LoopOutcome
+from rattle6d.files import write_json_atomic
+from rattle6d.loop.trace import LoopOutcome
 from rattle6d.scenario import Scenario
 
 

@@ -1,6 +1,6 @@
 """Scenario world -> smooth constraints of the local planner, and an exact plan check.
 
-The smooth constraints (:mod:`rattle6d.planning.local_constraints`) keep CM0 in
+The smooth constraints (:mod:`rattle6d.planning.local.constraints`) keep CM0 in
 the global planner's centre region and out of every obstacle grown by the
 robot's footprint radius; they are conservative, never exact. Every returned
 local plan is therefore re-checked against the Coal collision world, state by
@@ -13,7 +13,7 @@ import itertools
 
 import numpy as np
 
-from rattle6d.planning.local_constraints import (
+from rattle6d.planning.local.constraints import (
     BoxKeepIn,
     BoxKeepOut,
     CylinderKeepOut,

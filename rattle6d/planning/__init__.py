@@ -1,32 +1,22 @@
-"""Planning layer: global kinodynamic planner (OMPL), local info-aware planner, gamma schedules.
+"""Planning layer: kinodynamic global planner (OMPL), information-aware local planner, gamma.
 
-The global-planning API is re-exported here; the local planner's modules
-(``information``, ``gamma``, ...) are imported from their own modules.
+The global planner is re-exported here; the local planner lives in
+:mod:`rattle6d.planning.local`, the information criteria in
+:mod:`rattle6d.planning.information` and the gamma schedules in
+:mod:`rattle6d.planning.gamma`.
 """
 
 from rattle6d.planning.global_plan import GlobalPlan, PlanStatus, propagate, resample
-from rattle6d.planning.global_planner import (
-    build_global_planner,
-    plan_scenario,
-    replan,
-    rotation_from_quat_xyzw,
-    scenario_collision_world,
-    scenario_parts,
-)
+from rattle6d.planning.global_settings import GlobalPlannerSettings
 from rattle6d.planning.kinorrt import KinoPlanner, TranslationalBounds, translational_bounds
 
 __all__ = [
     "GlobalPlan",
+    "GlobalPlannerSettings",
     "KinoPlanner",
     "PlanStatus",
     "TranslationalBounds",
-    "build_global_planner",
-    "plan_scenario",
     "propagate",
-    "replan",
     "resample",
-    "rotation_from_quat_xyzw",
-    "scenario_collision_world",
-    "scenario_parts",
     "translational_bounds",
 ]

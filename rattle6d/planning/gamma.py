@@ -16,6 +16,7 @@ from typing import Literal, Protocol
 import numpy as np
 
 from rattle6d.exceptions import ParameterError
+from rattle6d.settings import Settings, setting
 
 GammaKind = Literal["constant", "step", "exponential", "covariance"]
 GAMMA_KINDS: tuple[str, ...] = ("constant", "step", "exponential", "covariance")
@@ -141,7 +142,7 @@ class CovarianceGamma:
     It falls continuously as the standard deviations approach the targets and
     is exactly zero once every targeted parameter is at or below its target.
 
-    ``law="authors"`` is the RATTLE authors' form instead (FACTS.md), with
+    ``law="authors"`` is the RATTLE authors' form instead, with
     ``target_std`` as :math:`\sigma_{floor}` and the least converged parameter
     driving: :math:`\gamma = \gamma_0 e^{-\mathrm{rate}\, \sigma_{floor} / \sigma}`,
     0 once :math:`\sigma \le \mathrm{off\_ratio}\, \sigma_{floor}`.
@@ -199,43 +200,68 @@ class CovarianceGamma:
         return 0.0 if ratio >= 1.0 else self.gamma0 * (1.0 - ratio**2)
 
 
-def build_gamma_schedule(
-    kind: str,
-    gamma0: float,
-    horizon_s: float | None = None,
-    time_constant_fraction: float = 0.1,
-    target_std: tuple[float, ...] | None = None,
-) -> GammaSchedule:
-    """Make a schedule by name (``constant``, ``step``, ``exponential``, ``covariance``).
+#: Settings that apply to each kind of schedule (others are refused in a scenario).
+KIND_FIELDS: dict[str, tuple[str, ...]] = {
+    "constant": (),
+    "step": ("levels",),
+    "exponential": ("time_constant_fraction", "cutoff"),
+    "covariance": ("law", "rate", "off_ratio", "target_std_fraction"),
+}
 
-    Raises:
-        ParameterError: Unknown kind or a missing/invalid argument for it.
+
+@dataclass(frozen=True)
+class GammaSettings(Settings):
+    """The information-weight schedule of the local planner (``[local_planner.gamma]``).
+
+    Attributes:
+        kind: ``constant``, ``step`` (levels per equal fraction of the plan),
+            ``exponential`` (tau = fraction of the global plan, cut below ``cutoff``)
+            or ``covariance`` (driven by the estimator's std, off at the target).
+        gamma0: Initial (or constant) weight.
+        levels: ``step``: multipliers of gamma0, one per equal fraction of the plan
+            (authors: 1, 0.8, 0.4, 0).
+        time_constant_fraction: ``exponential``: tau as a fraction of the global
+            plan duration (paper: 1/10).
+        cutoff: ``exponential``: gamma / gamma0 below which gamma is 0 (authors: 0.1;
+            the paper gives none: 0).
+        law: ``covariance``: ``authors`` (gamma0 exp(-rate sigma_target / sigma),
+            off once sigma <= off_ratio sigma_target) or ``quadratic``
+            (gamma0 (1 - r^2), r = sigma_target / sigma).
+        rate: ``covariance``, authors' law: exponent factor.
+        off_ratio: ``covariance``, authors' law: sigma / sigma_target at which gamma
+            turns off.
+        target_std_fraction: ``covariance``: the target std of each estimated
+            parameter, as a fraction of its prior std.
     """
-    if kind == "constant":
-        return ConstantGamma(gamma0)
-    if kind in ("step", "exponential"):
-        if horizon_s is None:
-            raise ParameterError(f"gamma schedule {kind!r} needs the global horizon_s")
-        if kind == "step":
-            return StepGamma(gamma0, horizon_s)
-        return ExponentialGamma(gamma0, horizon_s, time_constant_fraction)
-    if kind == "covariance":
-        if target_std is None:
-            raise ParameterError("gamma schedule 'covariance' needs target_std")
-        return CovarianceGamma(gamma0, tuple(target_std))
-    raise ParameterError(f"unknown gamma schedule {kind!r}; allowed: {', '.join(GAMMA_KINDS)}")
+
+    kind: GammaKind = setting("exponential", choices=GAMMA_KINDS)
+    gamma0: float = setting(30.0, ge=0.0, le=1e9)
+    levels: tuple[float, ...] = setting((1.0, 0.8, 0.4, 0.0), ge=0.0, length=tuple(range(1, 65)))
+    time_constant_fraction: float = setting(0.1, gt=0.0, le=100.0)
+    cutoff: float = setting(0.1, ge=0.0, lt=1.0)
+    law: Literal["quadratic", "authors"] = setting("authors", choices=("quadratic", "authors"))
+    rate: float = setting(5.0, gt=0.0, le=1000.0)
+    off_ratio: float = setting(2.2, ge=1.0, le=1000.0)
+    target_std_fraction: float = setting(0.1, gt=0.0, le=1.0)
+
+    def allowed_keys(self) -> tuple[str, ...]:
+        """Keys a scenario may give for this kind of schedule (the loader refuses others)."""
+        return ("kind", "gamma0", *KIND_FIELDS[self.kind])
 
 
-def schedule_from_scenario(
-    settings, horizon_s: float, target_std: tuple[float, ...] | None = None
+def build_gamma_schedule(
+    settings: GammaSettings, horizon_s: float, prior_std: np.ndarray | None = None
 ) -> GammaSchedule:
-    """Schedule from the scenario's ``[local_planner.gamma]`` section.
+    """The schedule a :class:`GammaSettings` describes.
 
     Args:
-        settings: ``rattle6d.scenario.settings.GammaSchedule`` (kind, gamma0, levels,
-            time_constant_fraction, cutoff, rate, off_ratio).
-        horizon_s: Duration of the global plan [s].
-        target_std: ``covariance``: the precision floor per estimated parameter.
+        settings: The schedule settings.
+        horizon_s: Duration of the global plan [s] (step, exponential).
+        prior_std: ``covariance``: prior std of each estimated parameter (the target
+            is ``target_std_fraction`` of it).
+
+    Raises:
+        ParameterError: A covariance schedule without ``prior_std``.
     """
     kind = settings.kind
     if kind == "constant":
@@ -246,10 +272,7 @@ def schedule_from_scenario(
         return ExponentialGamma(
             settings.gamma0, horizon_s, settings.time_constant_fraction, settings.cutoff
         )
-    if kind == "covariance":
-        if target_std is None:
-            raise ParameterError("gamma schedule 'covariance' needs target_std")
-        return CovarianceGamma(
-            settings.gamma0, tuple(target_std), "authors", settings.rate, settings.off_ratio
-        )
-    raise ParameterError(f"unknown gamma schedule {kind!r}; allowed: {', '.join(GAMMA_KINDS)}")
+    if prior_std is None:
+        raise ParameterError("gamma schedule 'covariance' needs the prior std")
+    target = tuple(settings.target_std_fraction * np.asarray(prior_std, dtype=float))
+    return CovarianceGamma(settings.gamma0, target, settings.law, settings.rate, settings.off_ratio)

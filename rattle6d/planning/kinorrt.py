@@ -48,10 +48,11 @@ from rattle6d.collision.edge import (
 from rattle6d.collision.robot_volume import CollisionPartLike, robot_volume
 from rattle6d.collision.world import CollisionWorld, position_is_free_exact
 from rattle6d.exceptions import PlanningError
+from rattle6d.model.limits import Limits
 from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.planning.connectivity import provably_disconnected
 from rattle6d.planning.global_plan import GlobalPlan, PlanStatus, propagate, resample
-from rattle6d.scenario.settings import Limits, PlannerSettings
+from rattle6d.planning.global_settings import GlobalPlannerSettings
 from rattle6d.world.endpoints import Goal
 from rattle6d.world.geometry import Obstacle, World
 
@@ -124,7 +125,7 @@ class KinoPlanner:
         parts: Sequence[CollisionPartLike],
         mode: ModeSpec | str,
         limits: Limits,
-        settings: PlannerSettings,
+        settings: GlobalPlannerSettings,
         mass_kg: float,
         rotation_world_body: np.ndarray | None = None,
         z_plane_m: float = 0.0,
@@ -139,7 +140,9 @@ class KinoPlanner:
         )
         self.z_plane_m = float(z_plane_m)
         self.bounds = translational_bounds(limits, self.dim, mass_kg, settings.force_fraction)
-        self.region = center_region(world, settings, mode, self.z_plane_m)
+        self.region = center_region(
+            world, settings.bounds_min_m, settings.bounds_max_m, mode, self.z_plane_m
+        )
 
         def volume(margin: float):
             return robot_volume(
@@ -167,7 +170,7 @@ class KinoPlanner:
         *,
         extra_obstacles: Sequence[Obstacle] = (),
         mass_kg: float | None = None,
-        settings: PlannerSettings | None = None,
+        settings: GlobalPlannerSettings | None = None,
     ) -> KinoPlanner:
         """A planner for an updated world (new obstacles), mass estimate or settings."""
         world = self.collision.world

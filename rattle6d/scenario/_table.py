@@ -147,11 +147,11 @@ class Table:
             )
         return tuple(out)
 
-    def finish(self) -> None:
-        """Refuse keys that were never read."""
+    def finish(self, allowed: Iterable[str] | None = None) -> None:
+        """Refuse keys that were never read (``allowed``: the keys to name as allowed)."""
         unknown = sorted(set(self.data) - self._used)
         if unknown:
-            allowed = ", ".join(sorted(self._used)) or "none"
+            allowed = ", ".join(sorted(self._used if allowed is None else allowed)) or "none"
             raise ScenarioError(
                 f"{self.source}: unknown key {self.key(unknown[0])!r} (allowed here: {allowed})"
             )

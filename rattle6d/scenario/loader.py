@@ -1,7 +1,10 @@
 """Read a scenario TOML file into a validated :class:`~rattle6d.scenario.scenario.Scenario`.
 
-Every error names the file, the dotted key and what is allowed, e.g.
-``scenarios/x.toml: world.obstacles[2].radius_m must be > 0, got -0.1``.
+The robot and world tables are read by :mod:`rattle6d.scenario.world_tables`;
+every settings section is read straight into its layer's settings class by
+:func:`rattle6d.scenario.sections.parse_settings`, so the defaults are the
+layer's own. Every error names the file, the dotted key and what is allowed,
+e.g. ``scenarios/x.toml: world.obstacles[2].radius_m must be > 0, got -0.1``.
 """
 
 from __future__ import annotations
@@ -9,42 +12,42 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
+from collections.abc import Iterable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from rattle6d.exceptions import ScenarioError
-from rattle6d.model.mode import MODES, ModeSpec, mode_spec
-from rattle6d.model.spec import URDF_DIR, RobotSpec
-from rattle6d.scenario import _parse_settings as ps
+from rattle6d.exceptions import ScenarioError, SettingsError
+from rattle6d.loop.settings import MAX_RUN_S, ObstacleEvent, RunSettings
+from rattle6d.model.limits import FLIGHT_MODES, Limits
+from rattle6d.model.mode import MODES, mode_spec
+from rattle6d.model.spec import RobotSpec
+from rattle6d.planning.global_settings import GlobalPlannerSettings
 from rattle6d.scenario._table import Table
-from rattle6d.scenario.scenario import Scenario
-from rattle6d.scenario.settings import Limits
-from rattle6d.world.clutter import generate_obstacles
-from rattle6d.world.endpoints import Goal, StartState
-from rattle6d.world.geometry import (
-    AlignedBox,
-    BoxObstacle,
-    CylinderObstacle,
-    EllipsoidObstacle,
-    Obstacle,
-    RandomObstacles,
-    SphereObstacle,
-    World,
+from rattle6d.scenario.overrides import apply_overrides
+from rattle6d.scenario.scenario import SECTIONS, Scenario
+from rattle6d.scenario.sections import parse_settings
+from rattle6d.scenario.world_tables import (
+    ScenarioContext,
+    read_goal,
+    read_robot,
+    read_start,
+    read_world,
 )
-from rattle6d.world.zones import load_zone_file
-
-#: Vertical half extent given to 2-D (granite) zones and obstacles [m].
-GRANITE_HALF_HEIGHT_M = 1.0
+from rattle6d.sim.settings import PayloadChange, SimulatorSettings
+from rattle6d.world.clutter import generate_obstacles
 
 
-def load_scenario(path: Path | str) -> Scenario:
+def load_scenario(path: Path | str, overrides: Iterable[str] = ()) -> Scenario:
     """Read and validate a scenario file.
 
     Args:
         path: TOML file.
+        overrides: ``section.key=value`` edits applied before validation
+            (:mod:`rattle6d.scenario.overrides`).
 
     Returns:
-        The scenario (random obstacles already generated).
+        The scenario (random obstacles generated, URDF paths absolute).
 
     Raises:
         ScenarioError: The file is missing, not TOML, or any field is invalid.
@@ -58,7 +61,7 @@ def load_scenario(path: Path | str) -> Scenario:
         raise ScenarioError(f"{path}: cannot read scenario file ({err})") from None
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(f"{path}: not valid TOML ({err})") from None
-    return parse_scenario(data, path)
+    return parse_scenario(apply_overrides(data, overrides), path)
 
 
 def parse_scenario(data: dict[str, Any], source: Path | str) -> Scenario:
@@ -74,36 +77,33 @@ def parse_scenario(data: dict[str, Any], source: Path | str) -> Scenario:
     source = Path(source)
     top = Table(data, source)
     mode = mode_spec(top.string("mode", choices=tuple(MODES)))
-    name = top.string("name", source.stem)
-    description = top.string("description", "")
-    robot = _robot(top.table("robot"), mode, source)
-    limits = ps.limits(top.table("limits"))
-    dim = mode.n_lin
-    start = _start(top.table("start", required=True), mode)
-    goal = _goal(top.table("goal", required=True), mode)
-    world_t = top.table("world", required=True)
-    world = _world(world_t, mode, source, start.position_m, goal.position_m)
-    planner = ps.planner(top.table("planner"), mode.name)
-    estimator = ps.estimator(top.table("estimator"), mode.name)
+    ctx = ScenarioContext(mode, source, READERS)
+    ctx.robot = read_robot(top.table("robot"), mode, source)
+    start = read_start(top.table("start", required=True), mode)
+    goal = read_goal(top.table("goal", required=True), mode)
+    world = read_world(
+        top.table("world", required=True), mode, source, start.position_m, goal.position_m
+    )
+    sections = {}
+    for key, cls in SECTIONS.items():
+        table = top.table(key)
+        base = cls()
+        if cls is Limits and table.data.get("flight_mode") in FLIGHT_MODES:
+            base = Limits.for_flight_mode(table.data["flight_mode"])  # its speeds by default
+        sections[key] = parse_settings(cls, table, base, ctx)
     scenario = Scenario(
-        name=name,
+        name=top.string("name", source.stem),
         mode=mode,
-        robot=robot,
+        robot=ctx.robot,
         start=start,
         goal=goal,
         world=world,
-        limits=limits,
-        planner=planner,
-        local_planner=ps.local_planner(top.table("local_planner"), mode.name, estimator),
-        controller=ps.controller(top.table("controller")),
-        estimator=estimator,
-        simulator=ps.simulator(top.table("simulator"), lambda t, k: _resolve_urdf(t, k, source)),
-        run=ps.run(top.table("run"), lambda t: _obstacle(t, mode)),
-        description=description,
-        source=source,
+        description=top.string("description", ""),
+        source=source.resolve(),
+        **sections,
     )
     top.finish()
-    _check_endpoints(scenario, source, dim)
+    check_scenario(scenario, source)
     return scenario
 
 
@@ -130,234 +130,78 @@ def with_clutter_seed(scenario: Scenario, seed: int) -> Scenario:
     return dataclasses.replace(scenario, world=world, name=f"{scenario.name}@{seed}")
 
 
-# -- sections ---------------------------------------------------------------------------
+# -- fields the generic section reader cannot read --------------------------------------
 
 
-def _resolve_urdf(t: Table, key: str, source: Path, value: Any = None) -> Path:
-    value = t.raw(key) if value is None else value
-    if not isinstance(value, str) or not value:
-        raise t.error(
-            key,
-            "must be a URDF file name (in urdf/) or a path relative to the scenario file",
-            value,
-        )
-    candidates = [URDF_DIR / value] if "/" not in value else []
-    candidates.append((source.parent / value).resolve())
-    for c in candidates:
-        if c.is_file():
-            return c
-    raise t.error(key, f"names no URDF file (looked in {URDF_DIR} and {source.parent})", value)
+def _bounds(t: Table, key: str, ctx: ScenarioContext):
+    """Planner bounds: 2-D on the table (z = 0), 3-D on the ISS."""
+    return ctx.point(t, key, planar_zero=False, z_value=0.0)
 
 
-def _robot(t: Table, mode: ModeSpec, source: Path) -> RobotSpec:
-    urdf = _resolve_urdf(t, "urdf", source, t.raw("urdf", "astrobee.urdf"))
-    names = t.raw("attachments", [])
-    if not isinstance(names, list):
-        raise t.error("attachments", "must be a list of URDF file names", names)
-    attachments = tuple(
-        _resolve_urdf(t, f"attachments[{i}]", source, v) for i, v in enumerate(names)
-    )
-    payload_raw = t.raw("payload", None)
-    payload: int | None
-    if payload_raw is None or payload_raw == "":
-        payload = None
-    elif isinstance(payload_raw, str):
-        if payload_raw not in names:
-            raise t.error(
-                "payload",
-                f"must be one of the attachments ({', '.join(names)}) or an index",
-                payload_raw,
-            )
-        payload = names.index(payload_raw)
-    elif (
-        isinstance(payload_raw, int)
-        and not isinstance(payload_raw, bool)
-        and 0 <= payload_raw < len(names)
-    ):
-        payload = payload_raw
-    else:
-        raise t.error(
-            "payload",
-            f"must be an attachment name or an index in [0, {len(names) - 1}]",
-            payload_raw,
-        )
-    arm = t.raw("arm_configuration_rad", {})
-    if not isinstance(arm, dict) or not all(
-        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-        for v in arm.values()
-    ):
-        raise t.error("arm_configuration_rad", "must be a table joint name = angle [rad]", arm)
-    t.finish()
-    return RobotSpec(
-        urdf=urdf,
-        attachments=attachments,
-        payload=payload,
-        mode=mode,  # type: ignore[arg-type]
-        arm_configuration_rad={k: float(v) for k, v in arm.items()},
-    )
+def _payload_changes(t: Table, key: str, ctx: ScenarioContext) -> tuple[PayloadChange, ...]:
+    """``[[simulator.payload_changes]]``: ``time_s`` and the new ``payload`` ('' releases)."""
+    changes, spec = [], ctx.robot
+    for e in sorted(t.tables(key), key=lambda e: e.data.get("time_s", 0.0)):
+        time_s = e.number("time_s", ge=0.0, le=MAX_RUN_S)
+        name = e.string("payload")
+        urdf = ctx.urdf(e, "payload") if name else None
+        e.finish()
+        spec = _with_payload(spec, urdf)
+        changes.append(PayloadChange(time_s, spec))
+    return tuple(changes)
 
 
-def _point(t: Table, key: str, mode: ModeSpec, default=None, *, planar_zero: bool = True):
-    v = t.vector(key, default, lengths=(2, 3) if mode.planar else (3,))
-    if mode.planar:
-        if len(v) == 3 and planar_zero and v[2] != 0.0:
-            raise t.error(key, "must have z = 0 in granite mode (table plane)", list(v))
-        v = (v[0], v[1], v[2] if len(v) == 3 else 0.0)
-    return v
+def _with_payload(spec: RobotSpec, urdf: Path | None) -> RobotSpec:
+    """The spec with ``urdf`` as its payload (``None`` releases it)."""
+    own = tuple(p for i, p in enumerate(spec.attachments) if i != spec.payload)
+    if urdf is None:
+        return replace(spec, attachments=own, payload=None)
+    return replace(spec, attachments=(*own, urdf), payload=len(own))
 
 
-def _attitude(t: Table, mode: ModeSpec, required: bool) -> tuple[float, float, float, float] | None:
-    if t.has("yaw_rad") and t.has("attitude_quat_xyzw"):
-        raise t.error("yaw_rad", "and attitude_quat_xyzw are exclusive: give one")
-    if t.has("yaw_rad"):
-        yaw = t.number("yaw_rad")
-        return (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
-    if t.has("attitude_quat_xyzw"):
-        q = t.vector("attitude_quat_xyzw", lengths=(4,))
-        n = math.sqrt(sum(x * x for x in q))
-        if abs(n - 1.0) > 1e-3:
-            raise t.error("attitude_quat_xyzw", "must be a unit quaternion (x, y, z, w)", list(q))
-        q = tuple(x / n for x in q)
-        if mode.planar and (abs(q[0]) > 1e-9 or abs(q[1]) > 1e-9):
-            raise t.error(
-                "attitude_quat_xyzw", "must be a rotation about z in granite mode", list(q)
-            )
-        return q  # type: ignore[return-value]
-    return (0.0, 0.0, 0.0, 1.0) if required else None
+def _obstacle_events(t: Table, key: str, ctx: ScenarioContext) -> tuple[ObstacleEvent, ...]:
+    events = []
+    for e in t.tables(key):
+        time_s = e.number("time_s", ge=0.0, le=MAX_RUN_S)
+        events.append(ObstacleEvent(time_s, ctx.obstacle(e.table("obstacle", required=True))))
+        e.finish()
+    return tuple(sorted(events, key=lambda ev: ev.time_s))
 
 
-def _start(t: Table, mode: ModeSpec) -> StartState:
-    s = StartState(
-        position_m=_point(t, "position_m", mode),
-        velocity_mps=_point(t, "velocity_mps", mode, [0.0, 0.0, 0.0]),
-        attitude_quat_xyzw=_attitude(t, mode, True),  # type: ignore[arg-type]
-        angular_velocity_body_radps=t.vector("angular_velocity_body_radps", [0.0, 0.0, 0.0]),
-    )
-    if mode.planar and any(s.angular_velocity_body_radps[:2]):
-        raise t.error(
-            "angular_velocity_body_radps",
-            "must be about z only in granite mode",
-            list(s.angular_velocity_body_radps),
-        )
-    t.finish()
-    return s
+READERS = {
+    (GlobalPlannerSettings, "bounds_min_m"): _bounds,
+    (GlobalPlannerSettings, "bounds_max_m"): _bounds,
+    (SimulatorSettings, "payload_changes"): _payload_changes,
+    (RunSettings, "obstacle_events"): _obstacle_events,
+}
 
 
-def _goal(t: Table, mode: ModeSpec) -> Goal:
-    g = Goal(
-        position_m=_point(t, "position_m", mode),
-        tolerance_m=t.number("tolerance_m", 0.1, gt=0.0),
-        attitude_quat_xyzw=_attitude(t, mode, False),
-        attitude_tolerance_rad=t.number("attitude_tolerance_rad", 0.1, gt=0.0, le=math.pi),
-    )
-    t.finish()
-    return g
+# -- checks across sections ---------------------------------------------------------------
 
 
-def _box_zone(t: Table, mode: ModeSpec) -> AlignedBox:
-    lo = _point(t, "min_m", mode, planar_zero=False)
-    hi = _point(t, "max_m", mode, planar_zero=False)
-    if mode.planar:
-        if len(t.data["min_m"]) == 2:
-            lo = (lo[0], lo[1], -GRANITE_HALF_HEIGHT_M)
-        if len(t.data["max_m"]) == 2:
-            hi = (hi[0], hi[1], GRANITE_HALF_HEIGHT_M)
-    for i in range(3):
-        if not hi[i] > lo[i]:
-            raise t.error(
-                "max_m", f"must be above min_m on every axis (axis {i}: {hi[i]:g} <= {lo[i]:g})"
-            )
-    t.finish()
-    return AlignedBox(lo, hi)
+def check_scenario(s: Scenario, source: Path) -> None:
+    """Refuse what no single section can see: endpoints, rates, horizons.
 
-
-def _obstacle(t: Table, mode: ModeSpec) -> Obstacle:
-    kind = t.string("type", choices=("box", "sphere", "ellipsoid", "cylinder"))
-    center = _point(t, "center_m", mode, planar_zero=False)
-    rpy = t.vector("rpy_rad", [0.0, 0.0, 0.0])
-    name = t.string("name", "")
-    h = GRANITE_HALF_HEIGHT_M
-    obs: Obstacle
-    if kind == "box":
-        size = t.vector("size_m", lengths=(2, 3) if mode.planar else (3,), gt=0.0)
-        obs = BoxObstacle(center, rpy, size if len(size) == 3 else (*size, 2 * h), name)
-    elif kind == "sphere":
-        obs = SphereObstacle(center, rpy, t.number("radius_m", gt=0.0), name)
-    elif kind == "ellipsoid":
-        radii = t.vector("radii_m", lengths=(2, 3) if mode.planar else (3,), gt=0.0)
-        obs = EllipsoidObstacle(center, rpy, radii if len(radii) == 3 else (*radii, h), name)
-    else:
-        obs = CylinderObstacle(
-            center, rpy, t.number("radius_m", gt=0.0), t.number("length_m", 2 * h, gt=0.0), name
-        )
-    t.finish()
-    return obs
-
-
-def _random(t: Table, mode: ModeSpec) -> RandomObstacles:
-    d = RandomObstacles()
-    region_min = _point(t, "region_min_m", mode, planar_zero=False)
-    region_max = _point(t, "region_max_m", mode, planar_zero=False)
-    if not all(b > a for a, b in zip(region_min[:2], region_max[:2], strict=True)):
-        raise t.error("region_max_m", "must be above region_min_m in x and y")
-    rr = t.vector("radius_range_m", list(d.radius_range_m), lengths=(2,), gt=0.0)
-    if rr[1] < rr[0]:
-        raise t.error("radius_range_m", "must be [min, max] with min <= max", list(rr))
-    shapes = t.raw("shapes", list(d.shapes))
+    Start and goal must lie inside the keep-in zones, outside every obstacle and
+    inside the planner bounds; the start within the speed limits; the controller
+    at most as fast as the simulator; the local replan no faster than control.
+    """
+    dim = s.mode.n_lin
+    try:
+        s.estimator.check_mode(s.mode)
+    except SettingsError as err:
+        raise ScenarioError(f"{source}: estimator.{err}") from None
+    planner = s.global_planner
+    lo, hi = planner.bounds_min_m, planner.bounds_max_m
     if (
-        not isinstance(shapes, list)
-        or not shapes
-        or not all(s in ("cylinder", "box") for s in shapes)
+        lo is not None
+        and hi is not None
+        and not all(b > a for a, b in zip(lo[:dim], hi[:dim], strict=True))
     ):
-        raise t.error("shapes", "must be a non-empty list of cylinder, box", shapes)
-    spec = RandomObstacles(
-        seed=t.integer("seed", 0, ge=0),
-        density=t.number("density", d.density, gt=0.0, le=0.9),
-        region_min_m=region_min,
-        region_max_m=region_max,
-        radius_range_m=rr,  # type: ignore[arg-type]
-        shapes=tuple(shapes),
-        robot_radius_m=t.number("robot_radius_m", d.robot_radius_m, ge=0.0),
-        endpoint_clearance_m=t.number("endpoint_clearance_m", d.endpoint_clearance_m, ge=0.0),
-        path_clearance_m=t.number("path_clearance_m", d.path_clearance_m, ge=0.0),
-        max_obstacles=t.integer("max_obstacles", d.max_obstacles, ge=1),
-    )
-    t.finish()
-    return spec
-
-
-def _world(t: Table, mode: ModeSpec, source: Path, start, goal) -> World:
-    keep_in = [_box_zone(b, mode) for b in t.tables("keep_in")]
-    keep_out = [_box_zone(b, mode) for b in t.tables("keep_out")]
-    files = t.raw("zone_files", [])
-    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
-        raise t.error(
-            "zone_files", "must be a list of paths (relative to the scenario file)", files
+        raise ScenarioError(
+            f"{source}: global_planner.bounds_max_m must be above bounds_min_m on every "
+            f"axis, got {list(lo[:dim])} .. {list(hi[:dim])}"
         )
-    for i, rel in enumerate(files):
-        path = (source.parent / rel).resolve()
-        if not path.is_file():
-            raise t.error(f"zone_files[{i}]", f"names no file (resolved to {path})", rel)
-        zf = load_zone_file(path)
-        (keep_in if zf.safe else keep_out).extend(zf.boxes)
-    if not keep_in:
-        raise t.error("keep_in", "must hold at least one box (or come from zone_files)")
-    obstacles = [_obstacle(o, mode) for o in t.tables("obstacles")]
-    random = _random(t.table("random"), mode) if t.has("random") else None
-    t.finish()
-    if random is not None:
-        obstacles.extend(generate_obstacles(random, start, goal))
-    return World(
-        keep_in=tuple(keep_in),
-        keep_out=tuple(keep_out),
-        obstacles=tuple(obstacles),
-        random=random,
-        zone_files=tuple(files),
-    )
-
-
-def _check_endpoints(s: Scenario, source: Path, dim: int) -> None:
-    """Refuse a start or goal outside the keep-in, in an obstacle, or too fast."""
     for key, p in (
         ("start.position_m", s.start.position_m),
         ("goal.position_m", s.goal.position_m),
@@ -368,17 +212,17 @@ def _check_endpoints(s: Scenario, source: Path, dim: int) -> None:
         blocker = s.world.point_blocked_by(p)
         if blocker is not None:
             raise ScenarioError(f"{source}: {key} must be free, got {shown} inside world.{blocker}")
-        lo, hi = s.planner.bounds_min_m, s.planner.bounds_max_m
         if (
             lo is not None
             and hi is not None
             and not all(a <= x <= b for a, b, x in zip(lo[:dim], hi[:dim], p[:dim], strict=True))
         ):
             raise ScenarioError(
-                f"{source}: {key} must lie inside planner.bounds_min_m .. bounds_max_m, got {shown}"
+                f"{source}: {key} must lie inside global_planner.bounds_min_m .. bounds_max_m, "
+                f"got {shown}"
             )
+    lim = s.limits
     speed = math.sqrt(sum(v * v for v in s.start.velocity_mps))
-    lim: Limits = s.limits
     if speed > lim.velocity_mps:
         raise ScenarioError(
             f"{source}: start.velocity_mps must have a norm <= "
@@ -388,6 +232,17 @@ def _check_endpoints(s: Scenario, source: Path, dim: int) -> None:
     if rate > lim.angular_rate_radps:
         raise ScenarioError(
             f"{source}: start.angular_velocity_body_radps must have a norm <= "
-            f"limits.angular_rate_radps = {lim.angular_rate_radps:g}, "
-            f"got {rate:g}"
+            f"limits.angular_rate_radps = {lim.angular_rate_radps:g}, got {rate:g}"
+        )
+    steps = s.simulator.rate_hz / s.controller.rate_hz
+    if not (steps >= 1 and abs(steps - round(steps)) < 1e-9):
+        raise ScenarioError(
+            f"{source}: controller.rate_hz must divide simulator.rate_hz = "
+            f"{s.simulator.rate_hz:g} Hz (a whole number of simulator steps per control "
+            f"period), got {s.controller.rate_hz:g}"
+        )
+    if s.local_planner.replan_period_s < s.controller.period_s:
+        raise ScenarioError(
+            f"{source}: local_planner.replan_period_s must be >= the control period "
+            f"{s.controller.period_s:g} s, got {s.local_planner.replan_period_s:g}"
         )

@@ -4,14 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from rattle6d.model.limits import Limits
 from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.sim.settings import ActuatorSettings
-
-
-def wrench_limits(settings: ActuatorSettings, mode: ModeSpec) -> np.ndarray:
-    """Per-axis bounds of the wrench vector of a mode (6 for ISS, fx, fy, tz on granite)."""
-    mode = mode_spec(mode)
-    return mode.wrench(settings.force_limit_body_N, settings.torque_limit_body_Nm)
 
 
 class Actuators:
@@ -23,10 +18,16 @@ class Actuators:
     :math:`u = u_l (1 + \sigma_m \epsilon_1) + \sigma_a \epsilon_2`.
     """
 
-    def __init__(self, settings: ActuatorSettings, mode: ModeSpec | str, rng: np.random.Generator):
+    def __init__(
+        self,
+        settings: ActuatorSettings,
+        limits: Limits,
+        mode: ModeSpec | str,
+        rng: np.random.Generator,
+    ):
         mode = mode_spec(mode)
         self.settings = settings
-        self.limits = wrench_limits(settings, mode)
+        self.limits = limits.wrench_bound(mode)
         n = self.limits.shape[0]
         self.additive_std = mode.axis_values(
             settings.force_noise_std_N, settings.torque_noise_std_Nm

@@ -1,41 +1,38 @@
-"""Settings of the truth simulator (frozen dataclasses, defaults from FACTS.md).
+"""Settings of the truth simulator (scenario section ``[simulator]``).
 
 Figures without a public source (noise levels, friction, servo bandwidth) are
-stated assumptions, chosen small against the Astrobee actuator authority.
+stated assumptions, chosen small against the Astrobee actuator authority. The
+actuators saturate at :class:`rattle6d.model.limits.Limits`.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-from rattle6d.exceptions import ScenarioError
+from rattle6d.exceptions import SettingsError
 from rattle6d.model.spec import RobotSpec
+from rattle6d.settings import Settings, setting
 
 
 @dataclass(frozen=True)
-class ActuatorSettings:
-    """Actuator model: per-axis saturation, first-order lag, noise.
+class ActuatorSettings(Settings):
+    """Actuator model: first-order lag and noise (saturation at the limits).
 
     Attributes:
-        force_limit_body_N: Force bound per body axis (symmetric) [N]; NASA MPC bounds.
-        torque_limit_body_Nm: Torque bound per body axis (symmetric) [N m].
         time_constant_s: First-order lag of the applied wrench [s] (0: none).
         multiplicative_noise_std: Relative noise on each applied axis (1-sigma).
         force_noise_std_N: Additive force noise per axis [N], white per internal step.
         torque_noise_std_Nm: Additive torque noise per axis [N m], white per internal step.
     """
 
-    force_limit_body_N: tuple[float, float, float] = (0.85, 0.41, 0.41)
-    torque_limit_body_Nm: tuple[float, float, float] = (0.085, 0.041, 0.041)
-    time_constant_s: float = 0.05
-    multiplicative_noise_std: float = 0.0
-    force_noise_std_N: float = 0.005
-    torque_noise_std_Nm: float = 0.0005
+    time_constant_s: float = setting(0.05, ge=0.0, le=10.0)
+    multiplicative_noise_std: float = setting(0.0, ge=0.0, le=1.0)
+    force_noise_std_N: float = setting(0.005, ge=0.0)
+    torque_noise_std_Nm: float = setting(0.0005, ge=0.0)
 
 
 @dataclass(frozen=True)
-class SensorSettings:
+class SensorSettings(Settings):
     """Localization: pose and twist of CM0 with Gaussian noise, optional dropouts.
 
     Attributes:
@@ -47,16 +44,16 @@ class SensorSettings:
         dropout_probability: Probability that a measurement is lost (delivered invalid).
     """
 
-    rate_hz: float = 62.5
-    position_noise_std_m: float = 0.001
-    attitude_noise_std_rad: float = 0.002
-    velocity_noise_std_mps: float = 0.001
-    angular_rate_noise_std_radps: float = 0.001
-    dropout_probability: float = 0.0
+    rate_hz: float = setting(62.5, gt=0.0, le=10000.0)
+    position_noise_std_m: float = setting(0.001, ge=0.0)
+    attitude_noise_std_rad: float = setting(0.002, ge=0.0)
+    velocity_noise_std_mps: float = setting(0.001, ge=0.0)
+    angular_rate_noise_std_radps: float = setting(0.001, ge=0.0)
+    dropout_probability: float = setting(0.0, ge=0.0, lt=1.0)
 
 
 @dataclass(frozen=True)
-class EnvironmentSettings:
+class EnvironmentSettings(Settings):
     """External forces at CM0 (body frame).
 
     Attributes:
@@ -69,12 +66,12 @@ class EnvironmentSettings:
             (first-order Gauss-Markov) [s].
     """
 
-    coulomb_friction_N: float = 0.0
-    viscous_friction_Nspm: float = 0.0
-    angular_friction_Nmsprad: float = 0.0
-    disturbance_force_std_N: float = 0.0
-    disturbance_torque_std_Nm: float = 0.0
-    disturbance_correlation_s: float = 1.0
+    coulomb_friction_N: float = setting(0.0, ge=0.0)
+    viscous_friction_Nspm: float = setting(0.0, ge=0.0)
+    angular_friction_Nmsprad: float = setting(0.0, ge=0.0)
+    disturbance_force_std_N: float = setting(0.0, ge=0.0)
+    disturbance_torque_std_Nm: float = setting(0.0, ge=0.0)
+    disturbance_correlation_s: float = setting(1.0, gt=0.0)
 
 
 @dataclass(frozen=True)
@@ -83,6 +80,10 @@ class PayloadChange:
 
     The robot proper (everything but the payload) must stay the same, so the
     body frame CM0 does not move.
+
+    Attributes:
+        time_s: When [s].
+        spec: The robot with its new payload (or none).
     """
 
     time_s: float
@@ -90,51 +91,48 @@ class PayloadChange:
 
 
 @dataclass(frozen=True)
-class SimulatorSettings:
+class SimulatorSettings(Settings):
     """Truth simulator.
 
     Attributes:
         rate_hz: Internal integration rate [Hz] (>= 250; a multiple of the sensor rate).
         arm_servo_frequency_hz: Bandwidth of the joint servo holding the arm at the
-            grasp pose [Hz]; ``None`` locks the arm (infinite stiffness: the
-            composite rigid body of ``pin.buildReducedModel``).
+            grasp pose [Hz]; none locks the arm (infinite stiffness: the composite
+            rigid body of ``pin.buildReducedModel``).
         arm_servo_damping_ratio: Damping ratio of that servo.
-        actuators, sensors, environment: Sub-models.
-        payload_changes: Scripted payload changes.
+        actuators: Actuator lag and noise.
+        sensors: Localization sensor.
+        environment: Friction, drag and disturbances.
+        payload_changes: Scripted payload changes (scenario key ``payload_events``).
     """
 
-    rate_hz: float = 250.0
-    arm_servo_frequency_hz: float | None = 20.0
-    arm_servo_damping_ratio: float = 0.7
-    actuators: ActuatorSettings = field(default_factory=ActuatorSettings)
-    sensors: SensorSettings = field(default_factory=SensorSettings)
-    environment: EnvironmentSettings = field(default_factory=EnvironmentSettings)
-    payload_changes: tuple[PayloadChange, ...] = ()
+    rate_hz: float = setting(250.0, ge=250.0, le=10000.0)
+    arm_servo_frequency_hz: float | None = setting(20.0, gt=0.0, nullable=True)
+    arm_servo_damping_ratio: float = setting(0.7, gt=0.0, le=10.0)
+    actuators: ActuatorSettings = setting(factory=ActuatorSettings)
+    sensors: SensorSettings = setting(factory=SensorSettings)
+    environment: EnvironmentSettings = setting(factory=EnvironmentSettings)
+    payload_changes: tuple[PayloadChange, ...] = setting(())
 
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.rate_hz) and self.rate_hz >= 250.0):
-            raise ScenarioError(f"simulator rate_hz must be >= 250 Hz, got {self.rate_hz:g}")
-        ratio = self.rate_hz / self.sensors.rate_hz if self.sensors.rate_hz > 0 else 0.0
+    def check(self) -> None:
+        """The sensor rate divides the internal rate; the servo is slower than it."""
+        ratio = self.rate_hz / self.sensors.rate_hz
         if not (ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
-            raise ScenarioError(
-                f"simulator rate_hz ({self.rate_hz:g}) must be an integer multiple of the "
-                f"sensor rate ({self.sensors.rate_hz:g} Hz)"
+            raise SettingsError(
+                "rate_hz",
+                f"must be an integer multiple of the sensor rate ({self.sensors.rate_hz:g} Hz)",
+                self.rate_hz,
             )
         freq = self.arm_servo_frequency_hz
-        if freq is not None and not (0 < freq <= self.rate_hz / 10):
-            raise ScenarioError(
-                f"arm_servo_frequency_hz must be in (0, rate_hz / 10 = {self.rate_hz / 10:g}] "
-                f"Hz or None (locked), got {freq:g}"
+        if freq is not None and not freq <= self.rate_hz / 10:
+            raise SettingsError(
+                "arm_servo_frequency_hz",
+                f"must be <= rate_hz / 10 = {self.rate_hz / 10:g} Hz (or none: locked)",
+                freq,
             )
-        if not 0 <= self.sensors.dropout_probability < 1:
-            raise ScenarioError(
-                "sensors.dropout_probability must be in [0, 1), got "
-                f"{self.sensors.dropout_probability:g}"
-            )
-        if self.actuators.time_constant_s < 0:
-            raise ScenarioError(
-                f"actuators.time_constant_s must be >= 0, got {self.actuators.time_constant_s:g}"
-            )
+        times = [c.time_s for c in self.payload_changes]
+        if times != sorted(times):
+            raise SettingsError("payload_changes", "must be in time order", times)
 
     @property
     def steps_per_sample(self) -> int:

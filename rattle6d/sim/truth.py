@@ -11,7 +11,7 @@ seeded from one seed, so a run is reproducible bit for bit.
 
 Usage::
 
-    sim = TruthSimulator(robot, SimulatorSettings(), seed=1)
+    sim = TruthSimulator(robot, SimulatorSettings(), Limits(), seed=1)
     sim.reset(x0)
     measurements = sim.step(wrench_cmd_body, duration_s=0.1)
     sim.state, sim.parameters, sim.events
@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rattle6d.exceptions import ScenarioError
+from rattle6d.model.limits import Limits
 from rattle6d.model.parameters import InertialParameters
 from rattle6d.model.robot import Robot, load_robot
 from rattle6d.sim.actuators import Actuators
@@ -56,11 +57,19 @@ class TruthSimulator:
     Args:
         robot: The robot at the start of the run (its payload attached).
         settings: Simulator settings.
+        limits: Actuator limits (the wrench saturates there).
         seed: Seed of every noise source (actuators, environment, sensor).
     """
 
-    def __init__(self, robot: Robot, settings: SimulatorSettings | None = None, seed: int = 0):
+    def __init__(
+        self,
+        robot: Robot,
+        settings: SimulatorSettings | None = None,
+        limits: Limits | None = None,
+        seed: int = 0,
+    ):
         self.settings = settings or SimulatorSettings()
+        self.limits = limits or Limits()
         self.mode = robot.mode
         self.dt_s = 1.0 / self.settings.rate_hz
         self._robots = [robot]
@@ -84,7 +93,7 @@ class TruthSimulator:
         self._plants = [MultibodyPlant(r, freq, zeta) for r in self._robots]
         seeds = np.random.SeedSequence(seed).spawn(3)
         self.actuators = Actuators(
-            self.settings.actuators, self.mode, np.random.default_rng(seeds[0])
+            self.settings.actuators, self.limits, self.mode, np.random.default_rng(seeds[0])
         )
         self.environment = Environment(
             self.settings.environment, self.mode, np.random.default_rng(seeds[1])

@@ -16,7 +16,7 @@ from rattle6d.collision import (
     robot_volume,
 )
 from rattle6d.collision.robot_volume import hull_points
-from rattle6d.scenario import AlignedBox, BoxObstacle, SphereObstacle, World
+from rattle6d.world import AlignedBox, BoxObstacle, SphereObstacle, World
 
 
 @dataclass(frozen=True)
@@ -207,7 +207,7 @@ def test_volume_holds_every_part_of_the_real_robot(iss_robot, granite_robot):
 def test_exact_parts_clearance_bounds_the_planning_volume():
     from pathlib import Path
 
-    from rattle6d.planning import scenario_collision_world
+    from rattle6d.loop.components import scenario_collision_world
     from rattle6d.scenario import load_scenario
 
     s = load_scenario(Path(__file__).resolve().parents[2] / "scenarios" / "iss_jpm_cargo.toml")

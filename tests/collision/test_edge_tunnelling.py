@@ -16,7 +16,7 @@ from rattle6d.collision import (
     robot_volume,
     sweep_margin_m,
 )
-from rattle6d.scenario import AlignedBox, BoxObstacle, World
+from rattle6d.world import AlignedBox, BoxObstacle, World
 
 
 @dataclass(frozen=True)

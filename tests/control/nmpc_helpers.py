@@ -14,6 +14,8 @@ import pinocchio as pin
 
 from rattle6d.control import NmpcSettings
 from rattle6d.dynamics.state import state_from_pin, state_to_pin
+from rattle6d.dynamics.tracking_weights import TrackingWeights
+from rattle6d.model.limits import Limits
 from rattle6d.model.parameters import InertialParameters
 from rattle6d.model.robot import rigid_body_model
 
@@ -81,4 +83,16 @@ def rest_state(mode: str) -> np.ndarray:
     return x
 
 
-SHORT = NmpcSettings(horizon_steps=8, time_budget_s=10.0)
+#: Stiff tracking weights for the accuracy checks (the loop's defaults are softer).
+STIFF = TrackingWeights(
+    position=1e4,
+    attitude=1e4,
+    velocity=1e3,
+    angular_velocity=1e3,
+    force=1.0,
+    torque=100.0,
+    terminal=10.0,
+)
+#: The RATTLE authors' NMPC input box (|F| <= 0.35 N, |tau| <= 0.035 N m per axis).
+LIMITS = Limits(force_body_N=(0.35, 0.35, 0.35), torque_body_Nm=(0.035, 0.035, 0.035))
+SHORT = NmpcSettings(horizon_steps=8, time_budget_s=10.0, weights=STIFF)

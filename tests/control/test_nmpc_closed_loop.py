@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from nmpc_helpers import biased, rest_state, rest_to_rest_reference, theta_of, window
+from nmpc_helpers import LIMITS, STIFF, biased, rest_state, rest_to_rest_reference, theta_of, window
 
 from rattle6d.control import NmpcSettings, RtiController
 from rattle6d.sim import TruthSimulator
 
-SETTINGS = NmpcSettings(time_budget_s=10.0)  # no wall-time dependence in tests
+SETTINGS = NmpcSettings(time_budget_s=10.0, weights=STIFF)  # no wall-time dependence in tests
 PEAK = {"iss": np.r_[0.12, -0.08, 0.05, 0.008, 0.01, -0.012], "granite": np.r_[0.12, -0.08, 0.01]}
 #: Stated bounds, after a 4 s transient from a 3 cm / 0.1 rad initial offset.
 BOUNDS = {"iss": (0.005, 0.008), "granite": (0.02, 0.012)}  # (position m, attitude rad)
@@ -24,7 +24,7 @@ BOUNDS = {"iss": (0.005, 0.008), "granite": (0.02, 0.012)}  # (position m, attit
 
 def run_closed_loop(mode, robot, dyn, model, steps, theta_schedule, seed=7):
     """Run RTI on the truth simulator; return errors, commands and the controller."""
-    ctl = RtiController(dyn, SETTINGS, model)
+    ctl = RtiController(dyn, SETTINGS, LIMITS, model)
     theta0 = theta_schedule(0)
     n = SETTINGS.horizon_steps
     x_ref, u_ref = rest_to_rest_reference(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from nmpc_helpers import SHORT
+from nmpc_helpers import LIMITS, SHORT
 
 from rattle6d.control import RtiController
 from rattle6d.control.condensing import prediction_matrix
@@ -33,7 +33,7 @@ def _problem(dyn, seed=0):
 @pytest.mark.parametrize("mode", ["iss", "granite"])
 def test_prediction_matrix_matches_rollout_finite_differences(mode, dynamics, tracking_models):
     dyn = dynamics[mode]
-    ctl = RtiController(dyn, SHORT, tracking_models[mode])
+    ctl = RtiController(dyn, SHORT, LIMITS, tracking_models[mode])
     theta, x0, x_ref, _, u_guess = _problem(dyn)
     xs, a, b, _, _ = ctl.linearisation(x0, u_guess, x_ref, theta)
     xs, s = xs.copy(), prediction_matrix(a.copy(), b.copy())
@@ -52,7 +52,7 @@ def test_prediction_matrix_matches_rollout_finite_differences(mode, dynamics, tr
 @pytest.mark.parametrize("mode", ["iss", "granite"])
 def test_condensed_gradient_is_the_true_cost_gradient(mode, dynamics, tracking_models):
     dyn = dynamics[mode]
-    ctl = RtiController(dyn, SHORT, tracking_models[mode])
+    ctl = RtiController(dyn, SHORT, LIMITS, tracking_models[mode])
     theta, x0, x_ref, u_ref, u_guess = _problem(dyn, seed=1)
     n, nu = u_guess.shape
 
@@ -113,7 +113,7 @@ def test_buffered_condenser_equals_reference_condense(mode, dynamics, tracking_m
     from rattle6d.control.condensing import condense
 
     dyn = dynamics[mode]
-    ctl = RtiController(dyn, SHORT, tracking_models[mode])
+    ctl = RtiController(dyn, SHORT, LIMITS, tracking_models[mode])
     theta, x0, x_ref, u_ref, u_guess = _problem(dyn, seed=3)
     _, a, b, r, e = ctl.linearisation(x0, u_guess, x_ref, theta)
     du_ref = np.ravel(u_guess - u_ref)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from nmpc_helpers import SHORT, AbaPlant, biased, rest_to_rest_reference, theta_of, window
+from nmpc_helpers import LIMITS, SHORT, AbaPlant, biased, rest_to_rest_reference, theta_of, window
 
 from rattle6d.control import ControlStatus, RtiController
 from rattle6d.control.converged import IpoptController
@@ -31,8 +31,8 @@ def _problem(dyn, seed):
 @pytest.mark.parametrize("mode", ["iss", "granite"])
 def test_rti_fixed_point_equals_ipopt_solution(mode, dynamics, tracking_models):
     dyn = dynamics[mode]
-    rti = RtiController(dyn, SHORT, tracking_models[mode])
-    ipopt = IpoptController(dyn, SHORT, tracking_models[mode])
+    rti = RtiController(dyn, SHORT, LIMITS, tracking_models[mode])
+    ipopt = IpoptController(dyn, SHORT, LIMITS, tracking_models[mode])
     theta, x0, x_ref, u_ref = _problem(dyn, seed=4)
     u_rti, iterations = rti.solve_converged(x0, x_ref, u_ref, theta)
     step = ipopt.step(x0, x_ref, u_ref, theta)
@@ -54,8 +54,8 @@ def test_rti_and_ipopt_track_alike_in_closed_loop(mode, dynamics, tracking_model
     dyn = dynamics[mode]
     theta = theta_of(mode, biased(robot.parameters))
     controllers = [
-        RtiController(dyn, SHORT, tracking_models[mode]),
-        IpoptController(dyn, SHORT, tracking_models[mode]),
+        RtiController(dyn, SHORT, LIMITS, tracking_models[mode]),
+        IpoptController(dyn, SHORT, LIMITS, tracking_models[mode]),
     ]
     x_start = dyn.integrate(
         np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(6)] if mode == "iss" else np.zeros(6),

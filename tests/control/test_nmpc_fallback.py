@@ -6,16 +6,16 @@ import dataclasses
 
 import numpy as np
 import pytest
-from nmpc_helpers import SHORT, rest_state
+from nmpc_helpers import LIMITS, SHORT, rest_state
 
 from rattle6d.control import (
-    ControlInputError,
     ControlStatus,
     RtiController,
     braking_input,
     shift_sequence,
 )
 from rattle6d.control.converged import IpoptController
+from rattle6d.exceptions import ControlInputError
 
 THETA = {
     "iss": np.array([15.27, 0.01, -0.02, 0.0, 0.3, 0.3, 0.3, 0, 0, 0]),
@@ -37,7 +37,9 @@ def _reference(mode, n):
 
 
 def _controller(mode, dynamics, models, **changes):
-    return RtiController(dynamics[mode], dataclasses.replace(SHORT, **changes), models[mode])
+    return RtiController(
+        dynamics[mode], dataclasses.replace(SHORT, **changes), LIMITS, models[mode]
+    )
 
 
 @pytest.mark.parametrize("mode", ["iss", "granite"])
@@ -146,7 +148,9 @@ def test_late_step_is_discarded(dynamics, tracking_models):
 
 
 def test_ipopt_failure_falls_back(dynamics, tracking_models):
-    ctl = IpoptController(dynamics["granite"], SHORT, tracking_models["granite"], max_iter=1)
+    ctl = IpoptController(
+        dynamics["granite"], SHORT, LIMITS, tracking_models["granite"], max_iter=1
+    )
     x_ref, u_ref = _reference("granite", ctl.n)
     x_ref[:, 0] = 0.3
     step = ctl.step(_moving("granite"), x_ref, u_ref, THETA["granite"])
@@ -179,7 +183,7 @@ class _InfeasibleSolver:
 def test_infeasible_report_falls_back_with_its_status(dynamics, tracking_models):
     # The tracking QP has only an input box around a feasible guess, so it cannot be
     # infeasible; the status path is exercised through the baseline's solver report.
-    ctl = IpoptController(dynamics["granite"], SHORT, tracking_models["granite"])
+    ctl = IpoptController(dynamics["granite"], SHORT, LIMITS, tracking_models["granite"])
     x_ref, u_ref = _reference("granite", ctl.n)
     good = ctl.step(_moving("granite"), x_ref, u_ref, THETA["granite"])
     ctl.solver = _InfeasibleSolver()

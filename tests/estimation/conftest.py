@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rattle6d.estimation.adapters import matched_to_simulator
 from rattle6d.estimation.ekf import ParameterEkf
 from rattle6d.estimation.settings import EkfSettings
-from rattle6d.sim import TruthSimulator
+from rattle6d.loop.components import filter_noise
+from rattle6d.model.limits import Limits
+from rattle6d.sim import SimulatorSettings, TruthSimulator
 from rattle6d.sim.excitation import Multisine
 
 CONTROL_S = 0.096
@@ -25,8 +26,8 @@ def run_ekf(
     """
     mode = robot.mode.name
     if ekf is None:
-        settings = matched_to_simulator(sim_settings, base or EkfSettings(), mode=mode)
-        ekf = ParameterEkf(mode, prior, settings)
+        noise = filter_noise(sim_settings, Limits(), robot.mode)
+        ekf = ParameterEkf(mode, prior, base or EkfSettings(), noise)
     sim = TruthSimulator(robot, sim_settings, seed=seed)
     sim.reset(sim.state, time_s=ekf.time_s)  # a filter handed over keeps its clock
     exc = Multisine(AMPLITUDE[mode], seed=seed)
@@ -52,6 +53,11 @@ def run_ekf(
             k += 1
         ekf.predict_to(sim.time_s, u)
     return ekf, sim, {key: np.array(v) for key, v in out.items()}
+
+
+def default_noise(mode: str):
+    """The noise model of the default simulator (and limits) for ``mode``."""
+    return filter_noise(SimulatorSettings(), Limits(), mode)
 
 
 @pytest.fixture(scope="session")

@@ -1,12 +1,14 @@
 from dataclasses import replace
+from dataclasses import replace as _replace
 
 import numpy as np
 import pytest
+from conftest import default_noise
 from scipy.stats import chi2
 
 from rattle6d.estimation.ekf import ParameterEkf
-from rattle6d.estimation.settings import EkfSettings
-from rattle6d.exceptions import EstimationError
+from rattle6d.estimation.settings import EkfSettings, NoiseModel
+from rattle6d.exceptions import EstimationError, SettingsError
 from rattle6d.model.parameters import InertialParameters
 from rattle6d.sim import IDEAL, PayloadChange, SensorSettings, SimulatorSettings
 
@@ -45,7 +47,7 @@ def test_average_nees_is_consistent_over_20_seeds(granite_robot, ekf_runner):
     settings = IDEAL  # the filter's model matches the plant (sensor noise only)
     nees = []
     for seed in range(20):
-        probe = ParameterEkf("granite", truth, base)
+        probe = ParameterEkf("granite", truth, base, default_noise("granite"))
         rng = np.random.default_rng(1000 + seed)
         eta0 = probe.coordinates.from_parameters(truth) + np.linalg.cholesky(
             probe.prior_covariance
@@ -130,7 +132,7 @@ def test_payload_release_relearned_after_reinflation(granite_robot, ekf_runner):
 
 
 def test_broken_covariance_is_repaired_not_raised(granite_robot):
-    ekf = ParameterEkf("granite", granite_robot.parameters)
+    ekf = ParameterEkf("granite", granite_robot.parameters, EkfSettings(), default_noise("granite"))
     ekf.update(np.zeros(3))
     ekf.P[4, 4] = -1.0  # lost positive definiteness
     ekf.predict(np.array([0.1, 0.0, 0.0]), 0.016)
@@ -145,7 +147,7 @@ def test_broken_covariance_is_repaired_not_raised(granite_robot):
 
 def test_estimate_is_always_physical_even_with_wild_data(granite_robot):
     ekf = ParameterEkf(
-        "granite", granite_robot.parameters, EkfSettings(chi2_gate=1e12)
+        "granite", granite_robot.parameters, EkfSettings(chi2_gate=1e12), default_noise("granite")
     )  # no gating: take everything
     rng = np.random.default_rng(0)
     ekf.update(np.zeros(3))
@@ -158,9 +160,15 @@ def test_estimate_is_always_physical_even_with_wild_data(granite_robot):
 
 
 def test_settings_errors_are_one_line(granite_robot):
-    with pytest.raises(EstimationError, match="velocity_noise_std_mps"):
-        EkfSettings(velocity_noise_std_mps=0.0)
-    with pytest.raises(EstimationError, match="unknown parameter names"):
-        ParameterEkf("granite", granite_robot.parameters, EkfSettings(prior_std={"mass": 1.0}))
+    noise = default_noise("granite")
+    with pytest.raises(SettingsError, match="velocity_std_mps must be > 0"):
+        _replace(noise, velocity_std_mps=0.0)
+    with pytest.raises(SettingsError, match=r"prior_std.mass is not allowed here \(allowed: m, "):
+        EkfSettings(prior_std={"mass": 1.0})
+    with pytest.raises(EstimationError, match="'cz' has a prior or random walk but is not"):
+        ParameterEkf("granite", granite_robot.parameters, EkfSettings(prior_std={"cz": 1.0}), noise)
     with pytest.raises(EstimationError, match="wrench_limit"):
-        ParameterEkf("granite", granite_robot.parameters, EkfSettings(wrench_limit=(1.0,)))
+        ParameterEkf(
+            "granite", granite_robot.parameters, EkfSettings(), _replace(noise, wrench_limit=(1.0,))
+        )
+    assert isinstance(noise, NoiseModel)

@@ -152,7 +152,9 @@ def test_posterior_crlb_includes_process_noise(granite_robot, ekf_runner):
     )
     ekf, _sim, log = ekf_runner(granite_robot, settings, prior, 30.0, seed=2, log=True)
     twists = np.vstack([np.zeros(3), log["twist"]])
-    post = posterior_crlb("granite", prior, ekf.settings, twists, log["u"], log["dt"], truth)
+    post = posterior_crlb(
+        "granite", prior, ekf.settings, ekf.noise, twists, log["u"], log["dt"], truth
+    )
     eff = efficiency(ekf.parameter_covariance, post, ekf.coordinates.coordinate_names)
     assert 0.9 <= eff.total <= 1.15  # the EKF is (near) efficient for its noise model
     fm = FisherModel(ekf.coordinates, (0.001, 0.001))

@@ -7,7 +7,7 @@ import pytest
 
 import rattle6d.viz
 from rattle6d.cli import main
-from rattle6d.loop.run_cli import comparison_table
+from rattle6d.cli.compare import comparison_table
 
 ROOT = Path(__file__).resolve().parents[2]
 SHORT = ROOT / "scenarios" / "granite_short.toml"

@@ -184,7 +184,7 @@ def test_payload_grasped_mid_run_restarts_learning(tmp_path):
             'attachments = ["carriage.urdf"]',
         )
         + """
-[[simulator.payload_events]]
+[[simulator.payload_changes]]
 time_s = 6.0
 payload = "granite_payload.urdf"
 """

@@ -111,5 +111,5 @@ def independent_check(
                 assert inside.all(), f"edge {k}, t {t:.2f}: part {part.name} leaves the keep-in"
     goal = scenario.goal
     assert np.linalg.norm(states[-1, :d] - np.asarray(goal.position_m[:d])) < goal.tolerance_m
-    assert np.linalg.norm(states[-1, d:]) < scenario.planner.goal_velocity_tolerance_mps
+    assert np.linalg.norm(states[-1, d:]) < scenario.global_planner.goal_velocity_tolerance_mps
     return float(vmax - max(np.linalg.norm(s[d:]) for s in states))

@@ -4,16 +4,15 @@ import math
 import numpy as np
 import pytest
 
-from rattle6d.exceptions import ParameterError
+from rattle6d.exceptions import ParameterError, SettingsError
 from rattle6d.planning.gamma import (
     ConstantGamma,
     CovarianceGamma,
     ExponentialGamma,
+    GammaSettings,
     StepGamma,
     build_gamma_schedule,
-    schedule_from_scenario,
 )
-from rattle6d.scenario.settings import GammaSchedule as GammaSettings
 
 
 def test_constant():
@@ -66,9 +65,12 @@ def test_bad_inputs_raise_clear_errors():
         StepGamma(1.0, 0.0)
     with pytest.raises(ParameterError, match="target_std"):
         CovarianceGamma(1.0, (math.inf,))
-    with pytest.raises(ParameterError, match="allowed"):
-        build_gamma_schedule("linear", 1.0)
-    assert isinstance(build_gamma_schedule("exponential", 1.0, 50.0), ExponentialGamma)
+    with pytest.raises(SettingsError, match="kind must be one of constant, step"):
+        GammaSettings(kind="linear")
+    exponential = GammaSettings(kind="exponential", gamma0=1.0)
+    assert isinstance(build_gamma_schedule(exponential, 50.0), ExponentialGamma)
+    with pytest.raises(ParameterError, match="covariance' needs the prior std"):
+        build_gamma_schedule(GammaSettings(kind="covariance"), 50.0)
 
 
 def test_authors_covariance_law_and_scenario_adapter():
@@ -76,10 +78,11 @@ def test_authors_covariance_law_and_scenario_adapter():
     assert g(0.0, np.array([0.05**2])) == pytest.approx(math.exp(-5 * 0.2))
     assert g(0.0, np.array([0.0221**2])) > 0.0
     assert g(0.0, np.array([0.022**2])) == 0.0
-    exp = schedule_from_scenario(GammaSettings(kind="exponential", gamma0=30.0), 100.0)
+    exp = build_gamma_schedule(GammaSettings(kind="exponential", gamma0=30.0), 100.0)
     assert exp(10.0) == pytest.approx(30.0 / math.e)
     assert exp(10.0 * math.log(10) + 1e-6) == 0.0  # default cutoff 0.1
-    step = schedule_from_scenario(GammaSettings(kind="step", gamma0=2.0), 40.0)
+    step = build_gamma_schedule(GammaSettings(kind="step", gamma0=2.0), 40.0)
     assert [step(t) for t in (0, 10, 20, 30)] == pytest.approx([2.0, 1.6, 0.8, 0.0])
-    cov = schedule_from_scenario(GammaSettings(kind="covariance"), 40.0, target_std=(0.01,))
+    # the target is target_std_fraction (0.1) of the prior std
+    cov = build_gamma_schedule(GammaSettings(kind="covariance"), 40.0, prior_std=(0.1,))
     assert cov(0.0, np.array([0.001**2])) == 0.0

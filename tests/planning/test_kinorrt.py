@@ -9,14 +9,10 @@ import numpy as np
 import pytest
 from kinorrt_checks import independent_check
 
-from rattle6d.planning import (
-    PlanStatus,
-    build_global_planner,
-    plan_scenario,
-    replan,
-    scenario_parts,
-)
-from rattle6d.scenario import BoxObstacle, CylinderObstacle, load_scenario
+from rattle6d.loop.components import build_global_planner, plan_scenario, scenario_parts
+from rattle6d.planning import PlanStatus
+from rattle6d.scenario import load_scenario
+from rattle6d.world import BoxObstacle, CylinderObstacle
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -54,8 +50,8 @@ def test_waypoints_are_resampled_at_the_period(granite, granite_plan):
     plan = granite_plan
     t = plan.waypoint_times_s
     assert t[0] == 0.0 and t[-1] == pytest.approx(plan.duration_s)
-    assert np.allclose(np.diff(t)[:-1], s.planner.waypoint_period_s)
-    assert 0.0 < t[-1] - t[-2] <= s.planner.waypoint_period_s + 1e-9
+    assert np.allclose(np.diff(t)[:-1], s.global_planner.waypoint_period_s)
+    assert 0.0 < t[-1] - t[-2] <= s.global_planner.waypoint_period_s + 1e-9
     for ti, w in zip(t, plan.waypoints, strict=True):
         np.testing.assert_allclose(w, plan.state_at(ti), atol=1e-12)
     np.testing.assert_allclose(plan.waypoints[0], plan.states[0])
@@ -132,15 +128,8 @@ def test_replan_from_a_moving_state_around_a_new_obstacle(granite, granite_plan)
         )
         < 0.0
     )  # old plan now collides
-    plan = replan(
-        kp,
-        current[:2],
-        current[2:],
-        s.goal,
-        new_obstacles=[new],
-        mass_kg=2 * old.mass_kg,
-        seed=3,
-        time_limit_s=5.0,
+    plan = kp.with_changes(extra_obstacles=[new], mass_kg=2 * old.mass_kg).solve(
+        current[:2], current[2:], s.goal, seed=3, time_limit_s=5.0
     )
     assert plan.solved, plan.message
     assert plan.mass_kg == 2 * old.mass_kg

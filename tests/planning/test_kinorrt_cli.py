@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from rattle6d.planning.plan_cli import add_plan_parser, plan_command
+from rattle6d.cli.plan import add_plan_parser, plan_command
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

@@ -7,14 +7,26 @@ import pytest
 from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
 from rattle6d.estimation.coordinates import ParameterCoordinates
 from rattle6d.estimation.fisher import FisherModel, fisher_information
+from rattle6d.model.limits import Limits
 from rattle6d.model.parameters import InertialParameters
 from rattle6d.model.robot import rigid_body_model
 from rattle6d.planning.information import criterion_value
-from rattle6d.planning.local import WARM_CAPPED_ATTEMPTS, LocalPlanner
-from rattle6d.planning.local_constraints import BoxKeepIn, sphere_keep_out
-from rattle6d.planning.local_settings import LocalPlannerConfig
+from rattle6d.planning.local.constraints import BoxKeepIn, sphere_keep_out
+from rattle6d.planning.local.planner import WARM_CAPPED_ATTEMPTS, LocalPlanner
+from rattle6d.planning.local.settings import LocalPlannerSettings
 
 TWIST_STD = (0.002, 0.002)
+#: The paper's granite input bound (|u| <= 0.4 N) and a tenth of it in torque.
+LIMITS = Limits(force_body_N=(0.4, 0.4, 0.4), torque_body_Nm=(0.04, 0.04, 0.04))
+
+
+def make_planner(mode, constraints=(), parameter_map=None, **settings):
+    """A planner built from LocalPlannerSettings (defaults as the loop runs them)."""
+    return LocalPlanner(
+        LocalPlannerSettings(**settings), mode, LIMITS, TWIST_STD, constraints, parameter_map
+    )
+
+
 GRANITE_BODY = InertialParameters(31.368, [0.0, -0.1147, 0.0], np.diag([0.9, 0.9, 0.9818]))
 ISS_BODY = InertialParameters(
     15.27, [0.01, -0.02, 0.03], [[0.30, 0.01, -0.01], [0.01, 0.35, 0.005], [-0.01, 0.005, 0.32]]
@@ -63,15 +75,15 @@ def twists(mode, states):
 
 def check_feasible(planner, plan, states_pin, waypoint):
     """Every constraint on the Pinocchio re-simulation of the planned inputs."""
-    cfg = planner.config
+    cfg, lim = planner.settings, planner.limits
     lay = planner.dynamics.mode
     u_max = planner.u_max
     assert np.all(np.abs(plan.inputs) <= u_max * (1 + 1e-6) + 1e-9)
     np.testing.assert_allclose(states_pin, plan.states, atol=2e-6)
     for x in states_pin[1:]:
-        assert np.linalg.norm(x[lay.velocity]) <= cfg.velocity_max_mps * (1 + 1e-4)
-        assert np.linalg.norm(x[lay.angular_velocity]) <= cfg.angular_rate_max_radps * (1 + 1e-4)
-        for c in planner.constraints:
+        assert np.linalg.norm(x[lay.velocity]) <= lim.velocity_mps * (1 + 1e-4)
+        assert np.linalg.norm(x[lay.angular_velocity]) <= lim.angular_rate_radps * (1 + 1e-4)
+        for c in planner.nlps.constraints:
             assert c.value(x[lay.position]) >= -1e-4
     x_end = states_pin[-1]
     d = planner.dynamics.difference(waypoint, x_end)
@@ -98,11 +110,24 @@ def granite_prior(granite_coords):
     return granite_coords.from_parameters(GRANITE_BODY), np.diag(1 / std**2), 1 / std**2
 
 
+GRANITE_WORLD = (sphere_keep_out([0.15, 0.1], 0.04), BoxKeepIn([-0.8, -0.8], [0.8, 0.8]))
+
+
 @pytest.fixture(scope="module")
 def granite_planner(granite_coords):
-    cfg = LocalPlannerConfig(mode="granite", measurement_std=TWIST_STD)
-    constraints = [sphere_keep_out([0.15, 0.1], 0.04), BoxKeepIn([-0.8, -0.8], [0.8, 0.8])]
-    return LocalPlanner(cfg, constraints, parameter_map=granite_coords.to_named_fn)
+    return make_planner("granite", GRANITE_WORLD, granite_coords.to_named_fn)
+
+
+@pytest.fixture(scope="module")
+def capped_planner(granite_coords):
+    """RTI-like iteration caps (the real-time option): warm 4, cold 20 iterations."""
+    return make_planner(
+        "granite",
+        GRANITE_WORLD,
+        granite_coords.to_named_fn,
+        warm_iteration_cap=4,
+        cold_iteration_cap=20,
+    )
 
 
 START = np.zeros(6)
@@ -112,8 +137,7 @@ WAYPOINT = np.array([0.3, 0.2, 0.0, 0.0, 0.0, 0.0])
 def test_planner_step_equals_free_flyer_dynamics():
     rng = np.random.default_rng(0)
     for mode, body in (("granite", GRANITE_BODY), ("iss", ISS_BODY)):
-        cfg = LocalPlannerConfig(mode=mode, horizon_steps=3)
-        planner_model = LocalPlanner(cfg).model
+        planner_model = make_planner(mode, horizon_steps=3).model
         dyn = FreeFlyerDynamics(mode, "named")
         theta = body.planar() if mode == "granite" else body.named()
         for _ in range(3):
@@ -138,10 +162,9 @@ def test_planner_fim_matches_estimation_fisher(granite_planner, granite_coords, 
         fisher, twists("granite", plan.states).T, plan.inputs.T, eta, plan.dt_s
     )
     # default sensitivity step is explicit Euler (cheaper): close to RK4, not equal
-    cfg_rk4 = LocalPlannerConfig(
-        mode="granite", measurement_std=TWIST_STD, sensitivity="rk4", horizon_steps=3
-    )
-    rk4 = LocalPlanner(cfg_rk4, parameter_map=granite_coords.to_named_fn).model
+    rk4 = make_planner(
+        "granite", (), granite_coords.to_named_fn, sensitivity="rk4", horizon_steps=3
+    ).model
     _, f_rk4 = rk4.rollout_information(plan.states, plan.inputs, eta, plan.dt_s)
     np.testing.assert_allclose(f_rk4, f_ref, rtol=1e-8, atol=1e-8 * np.abs(f_ref).max())
     np.testing.assert_allclose(plan.information, f_ref, rtol=0.1, atol=0.02 * np.abs(f_ref).max())
@@ -181,12 +204,11 @@ def test_warm_start_receding_horizon(granite_planner, granite_prior):
     check_feasible(granite_planner, second, states_pin, WAYPOINT)
 
 
-def test_capped_warm_replan_is_feasible_and_informative(
-    granite_planner, granite_coords, granite_prior
-):
+def test_capped_warm_replan_is_feasible_and_informative(capped_planner, granite_prior):
     """RTI-like warm replans (iteration cap): feasible on Pinocchio, still informative."""
+    granite_planner = capped_planner
     eta, prior, w = granite_prior
-    cap = granite_planner.config.warm_iteration_cap
+    cap = granite_planner.settings.warm_iteration_cap
     first = granite_planner.plan(START, WAYPOINT, eta, prior, 1000.0, weights=w, warm_start=False)
     assert first.success
     x_now = first.states[3]
@@ -199,10 +221,11 @@ def test_capped_warm_replan_is_feasible_and_informative(
     assert second.criterion < 0.8 * tracking.criterion, (second.criterion, tracking.criterion)
 
 
-def test_capped_cold_plan_is_feasible_and_informative(granite_planner, granite_prior):
+def test_capped_cold_plan_is_feasible_and_informative(capped_planner, granite_prior):
     """Cold gamma > 0 solve stopped at the cold cap: feasible on Pinocchio, informative."""
+    granite_planner = capped_planner
     eta, prior, w = granite_prior
-    cap = granite_planner.config.resolved_cold_iteration_cap
+    cap = granite_planner.strategy.cold_iteration_cap
     assert cap is not None
     plan = granite_planner.plan(START, WAYPOINT, eta, prior, 1000.0, weights=w, warm_start=False)
     assert plan.success and plan.status == "solved", plan.message
@@ -215,8 +238,7 @@ def test_capped_cold_plan_is_feasible_and_informative(granite_planner, granite_p
 
 def test_nan_parameter_returns_fallback(granite_coords, granite_prior):
     eta, prior, w = granite_prior
-    cfg = LocalPlannerConfig(mode="granite", measurement_std=TWIST_STD, horizon_steps=20)
-    planner = LocalPlanner(cfg, parameter_map=granite_coords.to_named_fn)
+    planner = make_planner("granite", (), granite_coords.to_named_fn, horizon_steps=20)
     bad = eta.copy()
     bad[0] = np.nan
     plan = planner.plan(START, WAYPOINT, bad, prior, 10.0, weights=w)
@@ -234,11 +256,12 @@ def test_nan_parameter_returns_fallback(granite_coords, granite_prior):
 
 def test_infeasible_start_returns_fallback(granite_coords, granite_prior):
     eta, prior, w = granite_prior
-    cfg = LocalPlannerConfig(
-        mode="granite", measurement_std=TWIST_STD, horizon_steps=20, max_iter=60
-    )
-    planner = LocalPlanner(
-        cfg, [sphere_keep_out([0.0, 0.0], 0.1)], parameter_map=granite_coords.to_named_fn
+    planner = make_planner(
+        "granite",
+        [sphere_keep_out([0.0, 0.0], 0.1)],
+        granite_coords.to_named_fn,
+        horizon_steps=20,
+        max_iter=60,
     )
     plan = planner.plan(START, WAYPOINT, eta, prior, 10.0, weights=w)
     assert not plan.success
@@ -255,11 +278,13 @@ def test_iss_information_aware_plan_beats_gamma_zero():
     eta = coords.from_parameters(ISS_BODY)
     std = np.array([0.1, 0.02, 0.02, 0.02, 0.2, 0.2, 0.2, 0.05, 0.05, 0.05])
     prior, w = np.diag(1 / std**2), 1 / std**2
-    cfg = LocalPlannerConfig(
-        mode="iss", measurement_std=TWIST_STD, horizon_steps=16, directions=3, max_iter=150
-    )
-    planner = LocalPlanner(
-        cfg, [sphere_keep_out([0.1, 0.05, 0.05], 0.03)], parameter_map=coords.to_named_fn
+    planner = make_planner(
+        "iss",
+        [sphere_keep_out([0.1, 0.05, 0.05], 0.03)],
+        coords.to_named_fn,
+        horizon_steps=16,
+        directions=3,
+        max_iter=150,
     )
     x0 = np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(6)]
     xg = np.r_[0.15, 0.1, 0.05, 0, 0, 0, 1, np.zeros(6)]

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from rattle6d.exceptions import PlanningError
-from rattle6d.planning.local_constraints import (
+from rattle6d.planning.local.constraints import (
     BoxKeepIn,
     BoxKeepOut,
     CylinderKeepOut,

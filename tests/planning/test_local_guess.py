@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
-from rattle6d.planning.local_guess import pd_rollout, pd_rollout_function
-from rattle6d.planning.local_model import InformationModel
+from rattle6d.planning.local.guess import pd_rollout, pd_rollout_function
+from rattle6d.planning.local.model import InformationModel
 
 CASES = {
     "granite": (

@@ -1,45 +1,47 @@
 import pytest
 
-from rattle6d.exceptions import PlanningError
-from rattle6d.planning.local_settings import LocalPlannerConfig, config_from_scenario
-from rattle6d.scenario import load_scenario
+from rattle6d.exceptions import SettingsError
+from rattle6d.model.mode import GRANITE, ISS
+from rattle6d.planning.local.settings import LocalPlannerSettings
+from rattle6d.planning.local.strategy import resolve_strategy
 
 
-def test_defaults_follow_the_paper():
-    cfg = LocalPlannerConfig()
-    assert (cfg.dt_s, cfg.horizon_steps) == (0.3, 40)
-    assert cfg.resolved_formulation == "exact"
-    assert LocalPlannerConfig(mode="iss").resolved_formulation == "projected"
-    assert cfg.resolved_cold_iteration_cap == 20
-    assert LocalPlannerConfig(mode="iss").resolved_cold_iteration_cap is None
-    assert LocalPlannerConfig(cold_iteration_cap=0).resolved_cold_iteration_cap is None
+def test_defaults_follow_the_paper_and_resolve_by_mode():
+    s = LocalPlannerSettings()
+    assert (s.dt_s, s.horizon_steps, s.replan_period_s) == (0.3, 40, 12.0)
+    g, i = resolve_strategy(s, GRANITE, 4), resolve_strategy(s, ISS, 10)
+    assert (g.formulation, g.info_steps, g.presolve_gamma_zero) == ("exact", 40, False)
+    assert (i.formulation, i.info_steps, i.presolve_gamma_zero) == ("projected", 20, True)
+    assert i.directions == 3 and g.directions == 4
+    # converged solves by default (one plan per 12 s replan period)
+    assert g.cold_iteration_cap is None and g.warm_iteration_cap is None
+    capped = resolve_strategy(LocalPlannerSettings(cold_iteration_cap=20), GRANITE, 4)
+    assert capped.cold_iteration_cap == 20
+
+
+def test_relative_weights_default_to_the_authors_and_name_unknowns_zero():
+    s = LocalPlannerSettings()
+    assert list(s.relative_weights(GRANITE)) == [30.0, 3.0, 3.0, 10.0]
+    assert list(s.relative_weights(ISS)) == [50.0, 0, 0, 0, 20.0, 20.0, 20.0, 0, 0, 0]
+    given = LocalPlannerSettings(info_weights={"cx": 2.0})
+    assert list(given.relative_weights(GRANITE)) == [0.0, 2.0, 0.0, 0.0]
 
 
 @pytest.mark.parametrize(
-    "field, value",
+    "field, value, match",
     [
-        ("solver", "snopt"),
-        ("criterion", "T"),
-        ("info_horizon_steps", 41),
-        ("formulation", "x"),
-        ("warm_iteration_cap", 0),
-        ("cold_capped_passes", -1),
-        ("cold_iteration_cap", -1),
-        ("cold_capped_mu_init", 0.0),
+        ("solver", "snopt", "solver must be one of fatrop, ipopt"),
+        ("criterion", "T", "criterion must be one of A, D, E"),
+        ("info_horizon_steps", 41, "info_horizon_steps must be <= horizon_steps = 40"),
+        ("formulation", "x", "formulation must be one of exact, projected, auto"),
+        ("warm_iteration_cap", 0, "warm_iteration_cap must be >= 1"),
+        ("cold_capped_passes", -1, "cold_capped_passes must be >= 0"),
+        ("cold_iteration_cap", -1, "cold_iteration_cap must be >= 0"),
+        ("cold_capped_mu_init", 0.0, "cold_capped_mu_init must be > 0"),
+        ("info_weights", {"mass": 1.0}, "info_weights.mass is not allowed here"),
+        ("horizon_steps", 1, "horizon_steps must be >= 2"),
     ],
 )
-def test_bad_settings_raise(field, value):
-    with pytest.raises(PlanningError):
-        LocalPlannerConfig(**{field: value})
-
-
-def test_adapter_reads_scenario():
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[2] / "scenarios" / "granite_short.toml"
-    scenario = load_scenario(path)
-    cfg = config_from_scenario(scenario, solver="ipopt")
-    assert cfg.mode.name == "granite" and cfg.solver == "ipopt"
-    assert cfg.dt_s == scenario.local_planner.dt_s
-    assert cfg.velocity_max_mps == scenario.limits.velocity_mps
-    assert cfg.force_bounds().shape == (2,) and cfg.torque_bounds().shape == (1,)
+def test_bad_settings_raise(field, value, match):
+    with pytest.raises(SettingsError, match=match):
+        LocalPlannerSettings(**{field: value})

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import textwrap
 from pathlib import Path
 
@@ -11,14 +10,8 @@ import pytest
 
 from rattle6d.exceptions import ScenarioError
 from rattle6d.model.spec import URDF_DIR
-from rattle6d.scenario import (
-    BoxObstacle,
-    CylinderObstacle,
-    EllipsoidObstacle,
-    SphereObstacle,
-    load_scenario,
-    with_clutter_seed,
-)
+from rattle6d.scenario import SECTIONS, load_scenario, with_clutter_seed
+from rattle6d.world import BoxObstacle, CylinderObstacle, EllipsoidObstacle, SphereObstacle
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 SHIPPED = sorted(SCENARIOS.glob("*.toml"))
@@ -64,7 +57,7 @@ def test_every_shipped_scenario_parses():
         assert s.world.point_in_keep_in(s.start.position_m)
         assert s.world.point_blocked_by(s.goal.position_m) is None
         assert s.robot.urdf == URDF_DIR / "astrobee.urdf"
-        assert s.planner.waypoint_period_s == 2.0
+        assert s.global_planner.waypoint_period_s == 2.0
 
 
 def test_granite_payload_matches_the_paper():
@@ -79,7 +72,7 @@ def test_granite_payload_matches_the_paper():
     assert s.estimator.parameters == ("m", "cx", "cy", "Izz")
     assert s.local_planner.dt_s == 0.3 and s.local_planner.horizon_steps == 40
     assert s.local_planner.info_weights == {"m": 30.0, "Izz": 10.0, "cx": 3.0, "cy": 3.0}
-    assert s.planner.bounds_min_m == (-0.8, -0.8, 0.0)
+    assert s.global_planner.bounds_min_m == (-0.8, -0.8, 0.0)
 
 
 def test_iss_scenarios_import_nasa_zones():
@@ -134,13 +127,14 @@ def test_clutter_is_regenerated_from_its_seed():
 def test_minimal_scenario_fills_defaults(tmp_path):
     s = load_scenario(write(tmp_path, MINIMAL))
     assert s.name == "case"
-    assert s.planner.planner == "rrt" and s.planner.seed == 1
-    assert s.simulator.rate_hz == 250.0 and s.simulator.sensor_rate_hz == 62.5
+    # every section the file leaves out is its layer's own default object
+    for key, cls in SECTIONS.items():
+        assert getattr(s, key) == cls(), key
+    assert s.global_planner.planner == "rrt" and s.global_planner.seed == 1
+    assert s.simulator.rate_hz == 250.0 and s.simulator.sensors.rate_hz == 62.5
     assert s.controller.rate_hz == 10.0 and s.controller.horizon_steps == 20
     assert s.run.model_update_period_s == 16.0
     assert s.local_planner.gamma.kind == "exponential"
-    assert s.estimator.initial_guess["m"] == 10.0
-    assert s.estimator.prior_std["m"] == pytest.approx(math.sqrt(20.0))
     assert s.limits.flight_mode == "nominal" and s.limits.accel_mps2 == 0.0175
     assert s.world.keep_in[0].min_m == (-1.0, -1.0, -1.0)
     assert isinstance(s.world.obstacles[0], SphereObstacle)
@@ -185,10 +179,10 @@ def test_payload_and_obstacle_events_parse(tmp_path):
         MINIMAL
         + """
 [simulator]
-[[simulator.payload_events]]
+[[simulator.payload_changes]]
 time_s = 30.0
 payload = "granite_payload.urdf"
-[[simulator.payload_events]]
+[[simulator.payload_changes]]
 time_s = 5.0
 payload = ""
 [[run.obstacle_events]]
@@ -197,7 +191,11 @@ obstacle = { type = "sphere", center_m = [0.0, 0.5], radius_m = 0.1 }
 """
     )
     s = load_scenario(write(tmp_path, text))
-    assert [e.time_s for e in s.simulator.payload_events] == [5.0, 30.0]
+    changes = s.simulator.payload_changes
+    assert [c.time_s for c in changes] == [5.0, 30.0]
+    assert changes[0].spec.payload is None and len(changes[0].spec.attachments) == 1
+    assert changes[1].spec.attachments[-1] == URDF_DIR / "granite_payload.urdf"
+    assert changes[1].spec.payload == 1
     assert s.run.obstacle_events[0].obstacle.radius_m == 0.1
 
 
@@ -260,28 +258,36 @@ obstacle = { type = "sphere", center_m = [0.0, 0.5], radius_m = 0.1 }
             "simulator.rate_hz must be >= 250, got 100.0",
         ),
         (
-            ("[world]", '[planner]\nplanner = "prm"\n[world]'),
-            "planner.planner must be one of rrt, kpiece, est, got 'prm'",
+            ("[world]", '[global_planner]\nplanner = "prm"\n[world]'),
+            "global_planner.planner must be one of rrt, kpiece, est, got 'prm'",
         ),
         (
-            ("[world]", "[planner]\ncontrol_duration_s = [3.0, 1.0]\n[world]"),
-            "planner.control_duration_s must be [min, max] with min <= max",
+            ("[world]", "[global_planner]\ncontrol_duration_s = [3.0, 1.0]\n[world]"),
+            "global_planner.control_duration_s must be [min, max] with min <= max",
         ),
         (
             ("[world]", '[estimator]\nparameters = ["m", "mass"]\n[world]'),
-            "estimator.parameters must be a list of distinct names",
+            "estimator.parameters[1] must be one of m, cx, cy, cz, Ixx",
+        ),
+        (
+            ("[world]", '[estimator]\nparameters = ["m", "m"]\n[world]'),
+            "estimator.parameters must be distinct",
+        ),
+        (
+            ("[world]", '[estimator]\nparameters = ["m", "Ixx"]\n[world]'),
+            "estimator.parameters[1] must be one of m, cx, cy, Izz, got 'Ixx'",
         ),
         (
             ("[world]", "[estimator]\nprior_std = { Ixx = 0.1 }\n[world]"),
-            "estimator.prior_std.Ixx is not a parameter here",
+            "estimator.prior_std.Ixx is not estimated (estimated: m, cx, cy, Izz)",
         ),
         (
-            ("[world]", '[local_planner.gamma]\nkind = "step"\nparams = { cutoff = 0.1 }\n[world]'),
-            "local_planner.gamma.params.cutoff is not a parameter of a 'step' schedule",
+            ("[world]", '[local_planner.gamma]\nkind = "step"\ncutoff = 0.1\n[world]'),
+            "local_planner.gamma.cutoff does not apply here (allowed: kind, gamma0, levels)",
         ),
         (
-            ("[world]", '[local_planner]\ninfo_criterion = "T"\n[world]'),
-            "local_planner.info_criterion must be one of A, D, E, got 'T'",
+            ("[world]", '[local_planner]\ncriterion = "T"\n[world]'),
+            "local_planner.criterion must be one of A, D, E, got 'T'",
         ),
         (
             ("[world]", '[limits]\nflight_mode = "warp"\n[world]'),

@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 from rattle6d.exceptions import ScenarioError
-from rattle6d.scenario import load_scenario, load_zone_file
+from rattle6d.scenario import load_scenario
+from rattle6d.world import load_zone_file
 
 ZONES = Path(__file__).resolve().parents[2] / "scenarios" / "zones"
 

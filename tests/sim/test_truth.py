@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rattle6d.exceptions import ScenarioError
+from rattle6d.exceptions import ScenarioError, SettingsError
 from rattle6d.model.spec import URDF_DIR, RobotSpec
 from rattle6d.sim import (
     IDEAL,
@@ -186,11 +186,11 @@ def test_payload_change_switches_truth(granite_robot):
 
 
 def test_bad_settings_are_one_line_errors(granite_robot):
-    with pytest.raises(ScenarioError, match="rate_hz must be >= 250"):
+    with pytest.raises(SettingsError, match="rate_hz must be >= 250"):
         SimulatorSettings(rate_hz=100)
-    with pytest.raises(ScenarioError, match="integer multiple"):
+    with pytest.raises(SettingsError, match="integer multiple"):
         SimulatorSettings(rate_hz=300)
-    with pytest.raises(ScenarioError, match="dropout_probability"):
+    with pytest.raises(SettingsError, match="dropout_probability must be < 1"):
         SimulatorSettings(sensors=SensorSettings(dropout_probability=1.5))
     other = RobotSpec(mode="iss", attachments=(URDF_DIR / "cargo_bag.urdf",), payload=0)
     with pytest.raises(ScenarioError, match="mode"):

@@ -125,8 +125,10 @@ def test_failed_npz_save_leaves_no_partial_file(granite_case, tmp_path, monkeypa
     assert list(tmp_path.iterdir()) == []
 
 
-def test_unwritable_folder_is_a_viz_error(tmp_path):
+def test_unwritable_folder_is_an_output_error(tmp_path):
+    from rattle6d.exceptions import OutputError
+
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    with pytest.raises(VizError, match="cannot write"):
+    with pytest.raises(OutputError, match="cannot write"):
         write_atomic(blocker / "sub" / "a.png", lambda f: f.write(b"x"))

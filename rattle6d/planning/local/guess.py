@@ -7,7 +7,7 @@ import numpy as np
 
 from rattle6d.dynamics import rigid_body as rb
 from rattle6d.dynamics.state import rotation_world_body
-from rattle6d.planning.local_model import InformationModel
+from rattle6d.planning.local.model import InformationModel
 
 
 def pd_rollout(

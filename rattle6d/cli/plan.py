@@ -8,34 +8,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
+from rattle6d.cli.args import positive_float, positive_seed
 from rattle6d.exceptions import Rattle6dError
 from rattle6d.planning.global_plan import GlobalPlan, PlanStatus
 
 _BAD_INPUT = (PlanStatus.INVALID_START, PlanStatus.INVALID_GOAL)
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}") from None
-    if not value > 0.0 or not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}")
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
-    return value
 
 
 def add_plan_parser(subparsers) -> argparse.ArgumentParser:
@@ -46,19 +26,21 @@ def add_plan_parser(subparsers) -> argparse.ArgumentParser:
         description="Plan a scenario's global path (OMPL control planner) and print a summary.",
     )
     p.add_argument("scenario", help="scenario TOML file")
-    p.add_argument("--seed", type=_seed, default=None, help="OMPL seed (default: planner.seed)")
+    p.add_argument(
+        "--seed", type=positive_seed, default=None, help="OMPL seed (default: global_planner.seed)"
+    )
     p.add_argument(
         "--planner",
         choices=("rrt", "kpiece", "est"),
         default=None,
-        help="OMPL control planner (default: planner.planner)",
+        help="OMPL control planner (default: global_planner.planner)",
     )
     p.add_argument(
         "--time-limit",
-        type=_positive_float,
+        type=positive_float,
         default=None,
         metavar="S",
-        help="solve budget in seconds (default: planner.time_limit_s)",
+        help="solve budget in seconds (default: global_planner.time_limit_s)",
     )
     p.add_argument(
         "--out",
@@ -96,8 +78,8 @@ def plan_summary(plan: GlobalPlan) -> dict:
 
 def plan_command(args: argparse.Namespace) -> int:
     """Run ``rattle6d plan`` (0 solved, 1 not solved, 2 bad input)."""
-    from rattle6d.loop.outputs import write_json_atomic
-    from rattle6d.planning.global_planner import plan_scenario
+    from rattle6d.files import write_json_atomic
+    from rattle6d.loop.components import plan_scenario
     from rattle6d.scenario import load_scenario
 
     try:

@@ -1,24 +1,15 @@
-"""The ``rattle6d`` command: ``model``, ``plan``, ``run``, ``compare``, ``view``.
-
-Every subcommand prints one clear line on bad input (exit code 2), never a
-traceback.
-"""
+"""``rattle6d model``: the composite body (robot + arm + payload) a scenario builds."""
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
-from collections.abc import Sequence
 
 import numpy as np
 
-from rattle6d.exceptions import Rattle6dError
-from rattle6d.loop.run_cli import add_run_parsers
-from rattle6d.planning.plan_cli import add_plan_parser
 
-
-def _model_command(args: argparse.Namespace) -> int:
+def model_command(args: argparse.Namespace) -> int:
+    """Print the composite body of a scenario's robot (``--json``: one JSON object)."""
     from rattle6d.model.robot import load_robot
     from rattle6d.scenario import load_scenario
 
@@ -64,39 +55,9 @@ def model_summary(robot) -> dict:
     }
 
 
-def _add_model_parser(sub) -> None:
+def add_model_parser(sub) -> None:
+    """Register ``model``."""
     p = sub.add_parser("model", help="print the composite body's inertial parameters")
     p.add_argument("scenario", help="scenario TOML file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=_model_command)
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``rattle6d`` command."""
-    parser = argparse.ArgumentParser(
-        prog="rattle6d",
-        description="RATTLE information-aware motion planning for Astrobee (ISS and granite).",
-    )
-    sub = parser.add_subparsers(dest="command", required=True)
-    add_run_parsers(sub)
-    add_plan_parser(sub)
-    _add_model_parser(sub)
-    return parser
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``rattle6d`` console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return int(args.func(args))
-    except Rattle6dError as err:
-        print(f"rattle6d {args.command}: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"rattle6d {args.command}: interrupted", file=sys.stderr)
-        return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    p.set_defaults(func=model_command)

@@ -3,7 +3,7 @@ r"""The local planner's stage-structured NLP (paper eq. (6)), built once per for
 Multiple shooting on the discrete dynamics with the decision vector ordered by
 stage, :math:`w = [z_0, u_0, z_1, u_1, \dots, z_N]`, and every gap constraint
 written :math:`z_{k+1} - F_k(z_k, u_k)`, so fatrop's structure detection applies.
-Stages ``0..Ni`` carry the augmented state of :mod:`rattle6d.planning.local_model`;
+Stages ``0..Ni`` carry the augmented state of :mod:`rattle6d.planning.local.model`;
 later stages only ``x``. Runtime parameters (one built solver serves every call):
 
     p = [x_start, x_waypoint, eta, scale, vech F~_prior, w~, pivot_floor, gamma (, vec D, mu)]
@@ -19,10 +19,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from rattle6d.model.limits import Limits
 from rattle6d.model.mode import ModeSpec
 from rattle6d.planning.information import criterion_expr
-from rattle6d.planning.local_model import InformationModel, unvech
-from rattle6d.planning.local_settings import LocalPlannerConfig
+from rattle6d.planning.local.model import InformationModel, unvech
+from rattle6d.planning.local.settings import LocalPlannerSettings
+from rattle6d.planning.local.strategy import SolveStrategy
 
 
 @dataclass
@@ -53,8 +55,9 @@ class BuiltNlp:
     constraint_fn: ca.Function | None = None
 
 
-def _state_error(mode: ModeSpec, x, xg, cfg: LocalPlannerConfig):
+def _state_error(mode: ModeSpec, x, xg, cfg: LocalPlannerSettings):
     """Weighted squared tracking error of ``x`` to the waypoint ``xg`` (smooth)."""
+    w = cfg.weights
     dp = x[mode.position] - xg[mode.position]
     dv = x[mode.velocity] - xg[mode.velocity]
     dw = x[mode.angular_velocity] - xg[mode.angular_velocity]
@@ -65,14 +68,14 @@ def _state_error(mode: ModeSpec, x, xg, cfg: LocalPlannerConfig):
         # 4 |q - q_g|^2 ~ angle^2 for unit q (1 - (q.q_g)^2 would be concave along q).
         att = 4 * ca.sumsqr(x[3:7] - xg[3:7])
     return (
-        cfg.position_weight * ca.sumsqr(dp)
-        + cfg.attitude_weight * att
-        + cfg.velocity_weight * ca.sumsqr(dv)
-        + cfg.angular_velocity_weight * ca.sumsqr(dw)
+        w.position * ca.sumsqr(dp)
+        + w.attitude * att
+        + w.velocity * ca.sumsqr(dv)
+        + w.angular_velocity * ca.sumsqr(dw)
     )
 
 
-def _terminal_region(mode: ModeSpec, x, xg, cfg: LocalPlannerConfig):
+def _terminal_region(mode: ModeSpec, x, xg, cfg: LocalPlannerSettings):
     """Terminal constraints ``g`` and bounds: box on position, velocity, attitude."""
     tp, tv = cfg.terminal_position_tol_m, cfg.terminal_velocity_tol_mps
     tw, ta = cfg.terminal_angular_rate_tol_radps, cfg.terminal_attitude_tol_rad
@@ -85,14 +88,14 @@ def _terminal_region(mode: ModeSpec, x, xg, cfg: LocalPlannerConfig):
     return g, np.r_[-ub, np.cos(ta / 2)], np.r_[ub, np.inf]
 
 
-def _path_constraints(model: InformationModel, x, cfg: LocalPlannerConfig, constraints):
+def _path_constraints(model: InformationModel, x, limits: Limits, constraints):
     """Speed, angular-rate and world constraints of one stage: ``g``, lb, ub."""
     mode = model.mode
     v, w = x[mode.velocity], x[mode.angular_velocity]
     pos = x[mode.position]
     gs = [
-        ca.sumsqr(v) / cfg.velocity_max_mps**2 - 1,
-        ca.sumsqr(w) / cfg.angular_rate_max_radps**2 - 1,
+        ca.sumsqr(v) / limits.velocity_mps**2 - 1,
+        ca.sumsqr(w) / limits.angular_rate_radps**2 - 1,
     ]
     lb, ub = [-np.inf, -np.inf], [0.0, 0.0]
     for c in constraints:
@@ -115,7 +118,9 @@ def _information_cost(model, cfg, formulation, z, f_prior_v, weights, floor, mu)
 
 def build_nlp(
     model: InformationModel,
-    cfg: LocalPlannerConfig,
+    cfg: LocalPlannerSettings,
+    strategy: SolveStrategy,
+    limits: Limits,
     formulation: str,
     constraints=(),
     warm: bool = False,
@@ -127,9 +132,11 @@ def build_nlp(
     Args:
         model: Stage Functions.
         cfg: Planner settings.
+        strategy: Its resolved solve strategy (information stages).
+        limits: Actuator and motion limits (input box, speed and rate).
         formulation: ``exact``, ``projected`` or ``tracking`` (no information
             states; the gamma = 0 problem).
-        constraints: World constraints (:mod:`rattle6d.planning.local_constraints`).
+        constraints: World constraints (:mod:`rattle6d.planning.local.constraints`).
         warm: Interior-point start for warm starts (``cfg.warm_mu_init``,
             ``cfg.warm_bound_push``) instead of the cold one (``cfg.mu_init``, ...).
         max_iter: Iteration cap (default ``cfg.max_iter``); a capped solver is
@@ -140,7 +147,7 @@ def build_nlp(
 
     t0 = time.perf_counter()
     mode, nx, nu, ne = model.mode, model.nx, model.nu, model.neta
-    n, ni, dt = cfg.horizon_steps, cfg.info_steps, cfg.dt_s
+    n, ni, dt = cfg.horizon_steps, strategy.info_steps, cfg.dt_s
     if formulation == "tracking":  # gamma = 0: no information states at all
         ni, nz = -1, nx
     else:
@@ -164,8 +171,8 @@ def build_nlp(
         params += [ca.vec(dmat), mu]
     p = ca.vertcat(*params)
 
-    rw = mode.axis_values(cfg.force_weight, cfg.torque_weight)
-    u_max = np.r_[cfg.force_bounds(), cfg.torque_bounds()]
+    rw = cfg.weights.input_diagonal(mode)
+    u_max = limits.wrench_bound(mode)
 
     w_list, lbx, ubx = [], [], []
     g_list, lbg, ubg, equality = [], [], [], []
@@ -221,11 +228,11 @@ def build_nlp(
         if k == 0:
             add_g(z - ca.vertcat(x_start, ca.DM.zeros(z.shape[0] - nx)), 0.0, 0.0)
         else:
-            gp, lo, hi = _path_constraints(model, x, cfg, constraints)
+            gp, lo, hi = _path_constraints(model, x, limits, constraints)
             add_g(gp, lo, hi)
         track = _state_error(mode, x, x_goal, cfg)
         if k == n:
-            cost += cfg.terminal_weight * track
+            cost += cfg.weights.terminal * track
             gt, lo, hi = _terminal_region(mode, x, x_goal, cfg)
             add_g(gt, lo, hi)
             break

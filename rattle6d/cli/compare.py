@@ -1,0 +1,120 @@
+"""``rattle6d compare``: info-aware against nominal over seeds, the paper's table."""
+
+from __future__ import annotations
+
+import argparse
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from rattle6d.cli.args import nonnegative_int, positive_int
+
+
+def add_compare_parser(sub) -> None:
+    """Register ``compare``."""
+    c = sub.add_parser("compare", help="info-aware vs nominal over several seeds")
+    c.add_argument("scenario")
+    c.add_argument("--seeds", type=positive_int, default=5)
+    c.add_argument("--first-seed", type=nonnegative_int, default=0)
+    c.add_argument("--jobs", type=positive_int, default=2)
+    c.add_argument("--out", type=Path, default=None)
+    c.set_defaults(func=compare_command)
+
+
+def _one_run(job: tuple[str, int, bool, str]) -> dict:
+    from rattle6d.loop import run
+    from rattle6d.scenario import load_scenario
+
+    path, seed, nominal, out = job
+    result = run(load_scenario(path), seed=seed, nominal=nominal)
+    result.write(out, figures=False)
+    return result.summary
+
+
+def compare_command(args: argparse.Namespace) -> int:
+    """K info-aware and K nominal runs in parallel processes, and the paper-style table."""
+    from rattle6d.files import write_json_atomic
+    from rattle6d.scenario import load_scenario
+    from rattle6d.viz import plot_comparison
+
+    scenario = load_scenario(args.scenario)
+    out = args.out or Path("runs") / f"{scenario.name}-compare"
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    jobs = [
+        (str(args.scenario), s, nominal, str(out / f"{'nominal' if nominal else 'info'}-{s}"))
+        for s in seeds
+        for nominal in (False, True)
+    ]
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        summaries = list(pool.map(_one_run, jobs))
+    info = [s for s, j in zip(summaries, jobs, strict=True) if not j[2]]
+    nominal = [s for s, j in zip(summaries, jobs, strict=True) if j[2]]
+    table = comparison_table(info, nominal)
+    write_json_atomic(
+        out / "compare.json",
+        {
+            "scenario": scenario.name,
+            "seeds": list(seeds),
+            "table": table,
+            "info_aware": info,
+            "nominal": nominal,
+        },
+    )
+    plot_comparison(info, nominal, out / "compare.png")
+    print_comparison(table)
+    print(f"wrote {out}/compare.json, compare.png")
+    return 0
+
+
+def comparison_table(info: list[dict], nominal: list[dict]) -> dict:
+    """% change of info-aware vs nominal (paper Table "hardware"): variance, error, time, fuel."""
+    names = list(info[0]["theta_std"]) if info else []
+
+    def mean(rows, fn):
+        vals = [fn(r) for r in rows]
+        vals = [v for v in vals if v is not None and np.isfinite(v)]
+        return float(np.mean(vals)) if vals else float("nan")
+
+    def pct(a, b):
+        return 100.0 * (a - b) / b if b and np.isfinite(a) and np.isfinite(b) else float("nan")
+
+    table: dict = {"parameters": {}}
+    for n in names:
+        var_i = mean(info, lambda r, n=n: r["theta_std"][n] ** 2)
+        var_n = mean(nominal, lambda r, n=n: r["theta_std"][n] ** 2)
+        err_i = mean(info, lambda r, n=n: abs(r["theta_est"][n] - r["theta_true"][n]))
+        err_n = mean(nominal, lambda r, n=n: abs(r["theta_est"][n] - r["theta_true"][n]))
+        table["parameters"][n] = {
+            "variance_change_pct": pct(var_i, var_n),
+            "error_info": err_i,
+            "error_nominal": err_n,
+            "error_change_pct": pct(err_i, err_n),
+        }
+    for key in ("time_to_goal_s", "fuel_Ns"):
+        a, b = mean(info, lambda r, k=key: r[k]), mean(nominal, lambda r, k=key: r[k])
+        table[key] = {"info": a, "nominal": b, "change_pct": pct(a, b)}
+    table["reached"] = {
+        "info": sum(r["reached_goal"] for r in info),
+        "nominal": sum(r["reached_goal"] for r in nominal),
+        "runs": len(info),
+    }
+    return table
+
+
+def print_comparison(table: dict) -> None:
+    """Print the comparison table."""
+    print(f"{'parameter':<10} {'var change %':>13} {'err info':>11} {'err nominal':>12}")
+    for n, row in table["parameters"].items():
+        print(
+            f"{n:<10} {row['variance_change_pct']:>13.1f} {row['error_info']:>11.4g} "
+            f"{row['error_nominal']:>12.4g}"
+        )
+    for key in ("time_to_goal_s", "fuel_Ns"):
+        r = table[key]
+        print(
+            f"{key:<14} info {r['info']:.4g}  nominal {r['nominal']:.4g}  "
+            f"change {r['change_pct']:+.1f} %"
+        )
+    r = table["reached"]
+    print(f"goal reached: info {r['info']}/{r['runs']}, nominal {r['nominal']}/{r['runs']}")

@@ -1,0 +1,56 @@
+"""Settings of the RATTLE loop (scenario section ``[run]``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rattle6d.exceptions import SettingsError
+from rattle6d.settings import Settings, setting
+from rattle6d.world.geometry import Obstacle
+
+#: Longest simulated run a scenario may ask for [s] (a day).
+MAX_RUN_S = 86400.0
+
+
+@dataclass(frozen=True)
+class ObstacleEvent:
+    """An obstacle appearing during a run (it triggers a global replan).
+
+    Attributes:
+        time_s: When [s].
+        obstacle: The new obstacle.
+    """
+
+    time_s: float
+    obstacle: Obstacle
+
+
+@dataclass(frozen=True)
+class RunSettings(Settings):
+    """The RATTLE loop.
+
+    Attributes:
+        time_limit_s: Simulated time budget [s]; the run stops there (status timeout).
+        model_update_period_s: Period of the estimate hand-off to the local planner
+            and the controller [s] (paper: 16 s).
+        replan_deviation_m: Distance from the rest of the global plan beyond which it
+            counts as invalid and is replanned [m].
+        goal_speed_tolerance_mps: Largest speed at which the goal counts as reached
+            [m/s] (position: the goal's tolerance).
+        clearance_check_period_s: Period of the exact clearance check of the true
+            robot against the world [s] (a negative clearance ends the run).
+        obstacle_events: Obstacles scripted to appear.
+    """
+
+    time_limit_s: float = setting(300.0, gt=0.0, le=MAX_RUN_S)
+    model_update_period_s: float = setting(16.0, gt=0.0, le=MAX_RUN_S)
+    replan_deviation_m: float = setting(0.3, gt=0.0, le=100.0)
+    goal_speed_tolerance_mps: float = setting(0.02, gt=0.0, le=10.0)
+    clearance_check_period_s: float = setting(0.5, gt=0.0, le=60.0)
+    obstacle_events: tuple[ObstacleEvent, ...] = setting(())
+
+    def check(self) -> None:
+        """Events in time order."""
+        times = [e.time_s for e in self.obstacle_events]
+        if times != sorted(times):
+            raise SettingsError("obstacle_events", "must be in time order", times)
