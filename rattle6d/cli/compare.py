@@ -6,8 +6,6 @@ import argparse
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import numpy as np
-
 from rattle6d.cli.args import nonnegative_int, positive_int
 
 
@@ -68,32 +66,32 @@ def compare_command(args: argparse.Namespace) -> int:
 
 
 def comparison_table(info: list[dict], nominal: list[dict]) -> dict:
-    """% change of info-aware vs nominal (paper Table "hardware"): variance, error, time, fuel."""
+    """% change of info-aware vs nominal (paper Table "hardware"): variance, error, time, fuel.
+
+    The numbers are those of the comparison figure
+    (:func:`rattle6d.viz.comparison.comparison_panels`): means over the runs that
+    have a value, then ``100 (info - nominal) / nominal``.
+    """
+    from rattle6d.viz.comparison import comparison_panels, mean_of_finite
+
+    panels = comparison_panels(info, nominal) if (info or nominal) else {}
     names = list(info[0]["theta_std"]) if info else []
-
-    def mean(rows, fn):
-        vals = [fn(r) for r in rows]
-        vals = [v for v in vals if v is not None and np.isfinite(v)]
-        return float(np.mean(vals)) if vals else float("nan")
-
-    def pct(a, b):
-        return 100.0 * (a - b) / b if b and np.isfinite(a) and np.isfinite(b) else float("nan")
-
     table: dict = {"parameters": {}}
     for n in names:
-        var_i = mean(info, lambda r, n=n: r["theta_std"][n] ** 2)
-        var_n = mean(nominal, lambda r, n=n: r["theta_std"][n] ** 2)
-        err_i = mean(info, lambda r, n=n: abs(r["theta_est"][n] - r["theta_true"][n]))
-        err_n = mean(nominal, lambda r, n=n: abs(r["theta_est"][n] - r["theta_true"][n]))
+        err = panels[f"error/{n}"]
         table["parameters"][n] = {
-            "variance_change_pct": pct(var_i, var_n),
-            "error_info": err_i,
-            "error_nominal": err_n,
-            "error_change_pct": pct(err_i, err_n),
+            "variance_change_pct": panels[f"variance/{n}"]["change_pct"],
+            "error_info": mean_of_finite(err["info"]),
+            "error_nominal": mean_of_finite(err["nominal"]),
+            "error_change_pct": err["change_pct"],
         }
     for key in ("time_to_goal_s", "fuel_Ns"):
-        a, b = mean(info, lambda r, k=key: r[k]), mean(nominal, lambda r, k=key: r[k])
-        table[key] = {"info": a, "nominal": b, "change_pct": pct(a, b)}
+        p = panels.get(key)
+        table[key] = {
+            "info": mean_of_finite(p["info"]) if p else float("nan"),
+            "nominal": mean_of_finite(p["nominal"]) if p else float("nan"),
+            "change_pct": p["change_pct"] if p else float("nan"),
+        }
     table["reached"] = {
         "info": sum(r["reached_goal"] for r in info),
         "nominal": sum(r["reached_goal"] for r in nominal),

@@ -6,9 +6,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from rattle6d.model.mode import ISS, ModeSpec, mode_spec
+from rattle6d.resources import urdf_dir
 
-#: Folder of the shipped URDF files (top-level ``urdf/`` of the checkout).
-URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
+#: Folder of the shipped URDF files (package data of an installed rattle6d, else the
+#: checkout's top-level ``urdf/``; see :mod:`rattle6d.resources`).
+URDF_DIR = urdf_dir()
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from rattle6d.model.limits import FLIGHT_MODES, Limits
 from rattle6d.model.mode import MODES, mode_spec
 from rattle6d.model.spec import RobotSpec
 from rattle6d.planning.global_settings import GlobalPlannerSettings
+from rattle6d.resources import scenario_path
 from rattle6d.scenario._table import Table
 from rattle6d.scenario.overrides import apply_overrides
 from rattle6d.scenario.scenario import SECTIONS, Scenario
@@ -42,7 +43,7 @@ def load_scenario(path: Path | str, overrides: Iterable[str] = ()) -> Scenario:
     """Read and validate a scenario file.
 
     Args:
-        path: TOML file.
+        path: TOML file, or the name of a shipped scenario (``"granite_payload"``).
         overrides: ``section.key=value`` edits applied before validation
             (:mod:`rattle6d.scenario.overrides`).
 
@@ -52,7 +53,7 @@ def load_scenario(path: Path | str, overrides: Iterable[str] = ()) -> Scenario:
     Raises:
         ScenarioError: The file is missing, not TOML, or any field is invalid.
     """
-    path = Path(path)
+    path = scenario_path(path)
     try:
         data = tomllib.loads(path.read_text())
     except FileNotFoundError:

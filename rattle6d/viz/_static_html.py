@@ -54,13 +54,22 @@ class RecordingWindow:
         """Paths of the recorded ``set_object`` commands, in order."""
         return [p for kind, p in self.commands if kind == "set_object"]
 
-    def html(self, title: str = "rattle6d replay", manifest: dict | None = None) -> str:
+    def html(
+        self,
+        title: str = "rattle6d replay",
+        manifest: dict | None = None,
+        clock: dict | None = None,
+    ) -> str:
         """The standalone page: inline viewer JS, then every command replayed in order.
 
         Args:
             title: Page title.
             manifest: JSON-serialisable description embedded as
                 ``<script type="application/json" id="rattle6d-scene">``.
+            clock: Simulated-time overlay: ``{"clip_s": [...], "sim_s": [...]}``, the
+                animation-clip time of each keyframe and the simulated time it shows
+                [s] (increasing); the overlay ``#rattle6d-clock`` shows the simulated
+                time interpolated from meshcat's animation clock. ``None``: no overlay.
 
         Returns:
             The HTML text.
@@ -70,10 +79,14 @@ class RecordingWindow:
             f'"{base64.b64encode(b).decode("ascii")}"' for b in self.commands.values()
         )
         info = json.dumps(manifest or {}, indent=1).replace("</", "<\\/")
+        overlay = _clock_overlay(clock) if clock is not None else ""
         return f"""<!DOCTYPE html>
 <html>
 <head><meta charset="utf-8"><title>{html.escape(title)}</title>
 <style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+#rattle6d-clock {{ position: absolute; left: 10px; top: 10px; padding: 4px 8px;
+  font: 15px/1.3 monospace; color: #fff; background: rgba(0, 0, 0, 0.6);
+  border-radius: 3px; pointer-events: none; white-space: pre; }}
 </style></head>
 <body>
 <div id="meshcat-pane"></div>
@@ -93,6 +106,47 @@ for (const b64 of rattle6dCommands) {{
   viewer.handle_command_bytearray(bytes);
 }}
 </script>
-</body>
+{overlay}</body>
 </html>
 """
+
+
+_CLOCK_JS = """\
+(function () {
+  var clock = JSON.parse(document.getElementById("rattle6d-clock-data").textContent);
+  var el = document.getElementById("rattle6d-clock");
+  var clip = clock.clip_s, sim = clock.sim_s, n = clip.length;
+  function simTime(c) {  // piecewise linear between the keyframes
+    if (n === 0) return 0.0;
+    if (n === 1 || c <= clip[0]) return sim[0];
+    if (c >= clip[n - 1]) return sim[n - 1];
+    var lo = 0, hi = n - 1;
+    while (hi - lo > 1) {
+      var mid = (lo + hi) >> 1;
+      if (clip[mid] <= c) lo = mid; else hi = mid;
+    }
+    return sim[lo] + (sim[hi] - sim[lo]) * (c - clip[lo]) / (clip[hi] - clip[lo]);
+  }
+  function show() {
+    var a = viewer.animator;
+    var t = simTime(a ? a.time : 0.0);
+    var text = "sim time " + t.toFixed(1) + " s / " + sim[n - 1].toFixed(1) + " s";
+    if (el.textContent !== text) el.textContent = text;
+    el.setAttribute("data-sim-time-s", t.toFixed(3));
+    requestAnimationFrame(show);
+  }
+  show();
+})();
+"""
+
+
+def _clock_overlay(clock: dict) -> str:
+    """The overlay element, its keyframe table and the script updating it every frame."""
+    data = json.dumps(
+        {"clip_s": [float(c) for c in clock["clip_s"]], "sim_s": [float(t) for t in clock["sim_s"]]}
+    )
+    return (
+        f'<div id="rattle6d-clock">sim time</div>\n'
+        f'<script type="application/json" id="rattle6d-clock-data">{data}</script>\n'
+        f"<script>\n{_CLOCK_JS}</script>\n"
+    )

@@ -13,6 +13,7 @@ import math
 import coal
 import numpy as np
 
+from rattle6d.model.mode import MODES, mode_spec
 from rattle6d.viz._atomic import VizError
 from rattle6d.world.geometry import (
     BoxObstacle,
@@ -37,7 +38,9 @@ def body_poses(mode: str, x: np.ndarray) -> np.ndarray:
     """
     x = np.atleast_2d(np.asarray(x, dtype=float))
     poses = np.tile(np.eye(4), (x.shape[0], 1, 1))
-    if mode == "iss":
+    if getattr(mode, "name", mode) not in MODES:
+        raise VizError(f"mode must be 'iss' or 'granite', got {mode!r}")
+    if not mode_spec(mode).planar:
         q = x[:, 3:7] / np.linalg.norm(x[:, 3:7], axis=1, keepdims=True)
         qx, qy, qz, qw = q.T
         poses[:, 0, 0] = 1 - 2 * (qy**2 + qz**2)
@@ -50,12 +53,10 @@ def body_poses(mode: str, x: np.ndarray) -> np.ndarray:
         poses[:, 2, 1] = 2 * (qy * qz + qx * qw)
         poses[:, 2, 2] = 1 - 2 * (qx**2 + qy**2)
         poses[:, :3, 3] = x[:, :3]
-    elif mode == "granite":
+    else:
         c, s = np.cos(x[:, 2]), np.sin(x[:, 2])
         poses[:, 0, 0], poses[:, 0, 1], poses[:, 1, 0], poses[:, 1, 1] = c, -s, s, c
         poses[:, :2, 3] = x[:, :2]
-    else:
-        raise VizError(f"mode must be 'iss' or 'granite', got {mode!r}")
     return poses
 
 

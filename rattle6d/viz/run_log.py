@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rattle6d.model.mode import mode_spec
 from rattle6d.viz._atomic import VizError, write_atomic
 
 #: State and input sizes per mode (layouts of :class:`FreeFlyerDynamics`).
@@ -84,6 +85,11 @@ class RunLog:
     info_aware: bool
     gamma: np.ndarray
 
+    @property
+    def spec(self):
+        """The :class:`~rattle6d.model.mode.ModeSpec` of :attr:`mode`."""
+        return mode_spec(self.mode)
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", getattr(self.mode, "name", self.mode))
         if self.mode not in STATE_SIZES:
@@ -146,7 +152,7 @@ class RunLog:
     @property
     def positions_true_m(self) -> np.ndarray:
         """Truth positions of CM0, shape (K, 3) [m] (z = 0 in granite mode)."""
-        if self.mode == "iss":
+        if not self.spec.planar:
             return self.x_true[:, :3].copy()
         return np.column_stack([self.x_true[:, :2], np.zeros(len(self.t_s))])
 

@@ -7,10 +7,13 @@
 Scene tree (under meshcat's ``/meshcat`` root): ``world/keep_in/<i>``
 (translucent box + edges), ``world/keep_out/<i>``, ``world/obstacles/<name>``
 (solid), ``plans/global``, ``plans/waypoints``, ``plans/local/<i>``,
-``trajectory/executed``, ``markers/start``, ``markers/goal`` and
-``robot/<collision part>``; the ``robot`` group is animated along the truth
-state (granite: pose from (x, y, yaw) at z = 0). The ``/meshcat`` root is shifted
-so that the view centre sits at the origin the orbit camera looks at.
+``trajectory/executed`` (a line through the truth positions) with
+``trajectory/tube`` (the same path as a thin tube: WebGL lines are one pixel
+wide), ``markers/start``, ``markers/goal`` and ``robot/<collision part>``; the
+``robot`` group is animated along the truth state (granite: pose from
+(x, y, yaw) at z = 0). The ``/meshcat`` root is shifted so that the view centre
+sits at the origin the orbit camera looks at. The standalone page shows the
+simulated time of the replay in its top left corner while it plays.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from rattle6d.viz._atomic import VizError, write_text_atomic
 from rattle6d.viz._static_html import RecordingWindow
 from rattle6d.viz.footprint import body_poses, payload_part_names, shape_points_local
 from rattle6d.viz.run_log import RunLog
+from rattle6d.viz.tube import tube_mesh
 from rattle6d.world.geometry import (
     AlignedBox,
     BoxObstacle,
@@ -41,6 +45,8 @@ from rattle6d.world.geometry import (
 MAX_FRAMES = 400
 #: Height of the granite obstacles drawn above the table (they are 2 m prisms) [m].
 GRANITE_DISPLAY_HEIGHT_M = 0.5
+#: Colour of the executed path (line and tube).
+PATH_COLOR = 0x1F4FBF
 
 _ROT_Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
 
@@ -53,11 +59,15 @@ class SceneSummary:
         paths: meshcat paths of the objects set.
         n_frames: Animation frames (keyframes of the robot).
         duration_s: Animated run time [s].
+        keyframe_clip_s: Time of each keyframe in the animation clip [s] (replay time).
+        keyframe_sim_s: Simulated time of each keyframe [s].
     """
 
     paths: tuple[str, ...]
     n_frames: int
     duration_s: float
+    keyframe_clip_s: tuple[float, ...] = ()
+    keyframe_sim_s: tuple[float, ...] = ()
 
 
 def _pose(rotation: np.ndarray, center) -> np.ndarray:
@@ -184,7 +194,13 @@ def _draw_plans(vis, log: RunLog, scenario) -> None:
             vis[f"plans/local/{i:03d}"].set_object(_line(plan[ok], 0xDD4444))
     executed = log.positions_true_m[log.valid_rows]
     if len(executed) >= 2:
-        vis["trajectory/executed"].set_object(_line(executed, 0x1F4FBF))
+        vis["trajectory/executed"].set_object(_line(executed, PATH_COLOR))
+        extent = float(np.max(np.ptp(executed, axis=0)))
+        vertices, faces = tube_mesh(executed, float(np.clip(0.01 * extent, 0.008, 0.03)))
+        if len(faces):
+            vis["trajectory/tube"].set_object(
+                mg.TriangularMeshGeometry(vertices, faces), mg.MeshLambertMaterial(color=PATH_COLOR)
+            )
     vis["markers/start"].set_object(mg.Sphere(0.03), mg.MeshLambertMaterial(color=0xFFCC00))
     vis["markers/start"].set_transform(_pose(np.eye(3), scenario.start.position_m))
     vis["markers/goal"].set_object(
@@ -274,7 +290,7 @@ def build_scene(
         raise VizError(
             f"playback_speed must be > 0 and max_frames >= 2, got {playback_speed}, {max_frames}"
         )
-    z_table = _table_z_m(robot) if log.mode == "granite" else None
+    z_table = _table_z_m(robot) if log.spec.planar else None
     window = vis.window
     before = set(window.paths) if isinstance(window, RecordingWindow) else set()
     _draw_world(vis, scenario, z_table)
@@ -291,21 +307,28 @@ def build_scene(
         poses = body_poses("iss", np.r_[start.position_m, start.attitude_quat_xyzw])
         t_rel = np.zeros(1)
     vis["robot"].set_transform(poses[0])
+    frames: list[int] = []
     if len(idx) >= 2:
         anim = Animation(default_framerate=fps)
-        last = -1
         for t, pose in zip(t_rel, poses, strict=True):
-            frame = max(last + 1, math.floor(t * fps / playback_speed + 0.5))
+            frame = max(frames[-1] + 1 if frames else 0, math.floor(t * fps / playback_speed + 0.5))
             with anim.at_frame(vis, frame) as f:
                 f["robot"].set_transform(pose)
-            last = frame
+            frames.append(frame)
         vis.set_animation(anim, play=True, repetitions=1)
     paths = (
         tuple(p for p in window.paths if p not in before)
         if isinstance(window, RecordingWindow)
         else ()
     )
-    return SceneSummary(paths, len(idx), float(t_rel[-1]))
+    sim_s = log.t_s[idx] if len(idx) >= 2 else np.zeros(0)
+    return SceneSummary(
+        paths,
+        len(idx),
+        float(t_rel[-1]),
+        tuple(f / fps for f in frames),
+        tuple(float(t) for t in sim_s),
+    )
 
 
 def build_scene_html(
@@ -318,6 +341,9 @@ def build_scene_html(
     playback_speed: float = 1.0,
 ) -> Path:
     """Write a standalone meshcat replay page (inline JS, no server, no network).
+
+    While the replay plays, the page's top left corner shows the simulated time
+    (interpolated between the keyframes from meshcat's animation clock).
 
     Args:
         log: The run.
@@ -344,4 +370,11 @@ def build_scene_html(
         "playback_speed": playback_speed,
         "objects": list(summary.paths),
     }
-    return write_text_atomic(path, window.html(f"rattle6d replay: {log.scenario_name}", manifest))
+    start_s = float(log.t_s[log.valid_rows][0]) if log.valid_rows.any() else 0.0
+    clock = {
+        "clip_s": summary.keyframe_clip_s or (0.0,),
+        "sim_s": summary.keyframe_sim_s or (start_s,),
+    }
+    return write_text_atomic(
+        path, window.html(f"rattle6d replay: {log.scenario_name}", manifest, clock)
+    )

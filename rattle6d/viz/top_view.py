@@ -176,7 +176,7 @@ def draw_top_view(ax, log: RunLog, scenario, robot) -> None:
     radius = robot.bounding_radius_m
     lo, hi = _view_box(log, scenario, radius)
     z = log.positions_true_m[:, 2]
-    band = None if log.mode == "granite" else (float(z.min()) - radius, float(z.max()) + radius)
+    band = None if log.spec.planar else (float(z.min()) - radius, float(z.max()) + radius)
     draw_world(ax, scenario, lo, hi, band)
     for i, plan in enumerate(log.local_plans):
         ax.plot(

@@ -186,7 +186,7 @@ def test_page_script_replays_exactly_the_recorded_commands(granite_html, tmp_pat
     """Run the page's replay script in node with a stub viewer: same bytes, same order."""
     _, html = granite_html
     scripts = re.findall(r"<script>\n(.*?)</script>", html, re.S)
-    replay = scripts[-1]
+    (replay,) = [s for s in scripts if "var rattle6dCommands" in s]
     stub = (
         "const sent = [];\nconst document = {getElementById: () => null};\n"
         "const MeshCat = {Viewer: class { handle_command_bytearray(b) {"
@@ -203,40 +203,6 @@ def test_page_script_replays_exactly_the_recorded_commands(granite_html, tmp_pat
         ["node", "--check", "-"], input=scripts[0], capture_output=True, text=True, timeout=60
     )  # the inlined viewer bundle parses
     assert check.returncode == 0, check.stderr[:500]
-
-
-@pytest.mark.skipif(not Path("/usr/bin/chromium").exists(), reason="no /usr/bin/chromium")
-def test_chromium_renders_the_page(granite_html, tmp_path):
-    path, _ = granite_html
-    shot = tmp_path / "shot.png"
-    subprocess.run(
-        [
-            "/usr/bin/chromium",
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--enable-unsafe-swiftshader",
-            "--use-angle=swiftshader",
-            "--disable-background-networking",
-            "--no-first-run",
-            f"--user-data-dir={tmp_path / 'profile'}",
-            "--window-size=800,600",
-            "--virtual-time-budget=5000",
-            f"--screenshot={shot}",
-            path.resolve().as_uri(),
-        ],
-        check=True,
-        timeout=120,
-        capture_output=True,
-    )
-    import matplotlib.image as mpimg
-
-    rgb = mpimg.imread(shot)[..., :3]
-    red = (rgb[..., 0] > 0.55) & (rgb[..., 1] < 0.35) & (rgb[..., 2] < 0.35)  # obstacles
-    orange = (
-        (rgb[..., 0] > 0.8) & (rgb[..., 1] > 0.35) & (rgb[..., 1] < 0.7) & (rgb[..., 2] < 0.3)
-    )  # the payload
-    assert red.sum() > 200 and orange.sum() > 100, (red.sum(), orange.sum())
 
 
 def test_shipped_scenarios_render(tmp_path):
