@@ -10,7 +10,9 @@ horizon (``NmpcControl`` of its Algorithm 1) by one SQP iteration (Diehl's RTI):
 2. condense into ``min 1/2 du' H du + g' du`` s.t. ``-u_max - u_bar <= du <= u_max -
    u_bar`` (:mod:`rattle6d.control.condensing`);
 3. solve it with ProxQP's dense backend (box constraints, warm-started from the
-   shifted box duals, iteration cap) and apply ``u_bar_0 + du_0``.
+   shifted box duals, iteration cap) and apply ``u_bar_0 + du_0``. ProxQP is its
+   baseline build (:mod:`rattle6d.control.proxqp_build`): the AVX-512 one gives
+   results that depend on where its factor storage sits in memory.
 
 The parameters are an input of the Function (no rebuild when the estimate changes).
 """
@@ -19,10 +21,10 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
-from proxsuite import proxqp
 
 from rattle6d.control.condensing import Condenser
 from rattle6d.control.controller import Solution, TrackingController
+from rattle6d.control.proxqp_build import proxqp
 from rattle6d.control.result import ControlStatus
 from rattle6d.control.settings import NmpcSettings
 from rattle6d.control.tracking_model import TrackingModel
