@@ -78,7 +78,7 @@ def main() -> int:
         [
             sys.executable,
             "-m",
-            "rattle6d.cli",
+            "rattle6d",
             "compare",
             str(ROOT / "scenarios" / "granite_payload.toml"),
             "--seeds",

@@ -13,15 +13,8 @@ from rattle6d.settings import Settings, setting
 
 
 def _default_weights() -> TrackingWeights:
-    return TrackingWeights(
-        position=10.0,
-        attitude=1.0,
-        velocity=5.0,
-        angular_velocity=1.0,
-        force=1.0,
-        torque=1.0,
-        terminal=100.0,
-    )
+    w = dict(position=10.0, attitude=1.0, velocity=5.0)
+    return TrackingWeights(**w, angular_velocity=1.0, force=1.0, torque=1.0, terminal=100.0)
 
 
 @dataclass(frozen=True)

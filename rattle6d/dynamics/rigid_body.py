@@ -14,7 +14,7 @@ Sec. II-A reads
 
 The 3-DOF model is the restriction to planar motion ``v = (vx, vy, 0, 0, 0, wz)``
 of the same equations (rows fx, fy, tz; parameters ``[m, m cx, m cy, Izz_O]``),
-which is the paper's 3-DOF form (FACTS.md "Dynamics").
+which is the paper's 3-DOF form (Sec. II-A).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@ r"""Unconstrained coordinates of the inertial parameters in which the EKF filter
 Every real vector ``eta`` of these coordinates is a physical rigid body, so the
 estimate can never leave the set of real bodies (positive mass, inertia about the
 CoM positive definite, triangle inequality) and the filter never needs a reset
-(the authors' code reset it on bad values, FACTS.md).
+(the RATTLE authors' estimator reset it on bad values).
 
 6-DOF (``mode="iss"``): the full coordinate vector is
 

@@ -38,84 +38,21 @@ Loop usage (the command may change between two samples: predict in pieces)::
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 from scipy.stats import chi2
 
 from rattle6d.estimation.coordinates import ParameterCoordinates
+from rattle6d.estimation.estimate import EkfCounters, Estimate, UpdateReport
 from rattle6d.estimation.settings import EkfSettings, NoiseModel, resolved_std
 from rattle6d.estimation.twist_model import TwistModel
 from rattle6d.exceptions import EstimationError
-from rattle6d.model.mode import NAMES_3DOF, NAMES_6DOF, ModeSpec, mode_spec
+from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.model.parameters import InertialParameters
 
 #: Updates between two full positive-definiteness checks (Cholesky) of P.
 FULL_CHECK_EVERY = 16
 #: Smallest eigenvalue kept when a covariance is repaired (relative to the largest).
 REPAIR_FLOOR = 1e-14
-
-
-@dataclass
-class EkfCounters:
-    """What the filter did with its measurements."""
-
-    predictions: int = 0
-    refused_predictions: int = 0
-    updates: int = 0
-    skipped_missing: int = 0
-    rejected_outliers: int = 0
-    resynchronised: int = 0
-    repaired_covariance: int = 0
-    reinflations: int = 0
-
-
-@dataclass(frozen=True)
-class UpdateReport:
-    """Outcome of one measurement update.
-
-    Attributes:
-        status: ``"updated"``, ``"initialised"``, ``"missing"``, ``"rejected"`` or
-            ``"resynchronised"``.
-        innovation: Measured minus predicted twist (NaN if missing).
-        nis: Normalised innovation squared (NaN if missing).
-        gate: Chi-square gate used.
-    """
-
-    status: str
-    innovation: np.ndarray
-    nis: float
-    gate: float
-
-
-@dataclass(frozen=True, eq=False)
-class Estimate:
-    """The filter's parameter estimate at one time.
-
-    Attributes:
-        time_s: Filter time [s].
-        names: Estimated named parameters.
-        coordinates: ``eta`` (filter coordinates) and ``covariance`` its covariance.
-        parameters: The estimated body (always physical).
-        named: Full named vector of the mode (NAMES_6DOF or NAMES_3DOF).
-        named_std: Delta-method std of ``named`` (0 for parameters not estimated).
-        counters: Copy of the filter's counters.
-    """
-
-    time_s: float
-    names: tuple[str, ...]
-    coordinates: np.ndarray
-    covariance: np.ndarray
-    parameters: InertialParameters
-    named: np.ndarray
-    named_std: np.ndarray
-    counters: EkfCounters = field(default_factory=EkfCounters)
-
-    def as_dict(self) -> dict[str, tuple[float, float]]:
-        """``{name: (value, std)}`` of the estimated parameters."""
-        names_all = NAMES_3DOF if len(self.named) == 4 else NAMES_6DOF
-        idx = {n: i for i, n in enumerate(names_all)}
-        return {n: (float(self.named[idx[n]]), float(self.named_std[idx[n]])) for n in self.names}
 
 
 class ParameterEkf:
@@ -148,9 +85,9 @@ class ParameterEkf:
         prior_std, walk = resolved_std(s, prior, self.names)
         self.prior_covariance = self.coordinates.covariance_from_named_std(prior, prior_std)
         self.walk_rate = self.coordinates.covariance_from_named_std(prior, walk)
-        self.meas_var = mode.axis_values(n.velocity_std_mps, n.angular_rate_std_radps) ** 2
+        self.meas_var = mode.axis_values(*n.twist_std) ** 2
         self.R = np.diag(self.meas_var)
-        self.wrench_var = mode.axis_values(n.force_std_N, n.torque_std_Nm) ** 2
+        self.wrench_var = mode.axis_values(*n.wrench_std) ** 2
         self.twist_density_var = mode.axis_values(*s.twist_noise_density) ** 2
         self.gate = s.chi2_gate if s.chi2_gate is not None else float(chi2.ppf(0.999, self.nv))
         self._prior_eta = self.coordinates.from_parameters(prior)

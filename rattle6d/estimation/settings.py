@@ -117,10 +117,9 @@ class NoiseModel(Settings):
     """What the filter assumes about its sensor and actuators (no defaults).
 
     Attributes:
-        velocity_std_mps: Twist measurement noise, linear [m/s].
-        angular_rate_std_radps: Twist measurement noise, angular [rad/s].
-        force_std_N: Additive noise of the applied force per axis [N].
-        torque_std_Nm: Additive noise of the applied torque per axis [N m].
+        twist_std: Twist measurement noise per axis, linear [m/s] and angular [rad/s].
+        wrench_std: Additive noise of the applied wrench per axis, force [N] and
+            torque [N m].
         multiplicative_std: Relative noise of the applied wrench.
         wrench_correlation_s: Correlation time of the wrench noise [s] (the
             simulator's internal step for noise white per step).
@@ -130,10 +129,8 @@ class NoiseModel(Settings):
             layout), or none; the filter clips the command as the actuators do.
     """
 
-    velocity_std_mps: float = setting(gt=0.0)
-    angular_rate_std_radps: float = setting(gt=0.0)
-    force_std_N: float = setting(ge=0.0)
-    torque_std_Nm: float = setting(ge=0.0)
+    twist_std: tuple[float, float] = setting(gt=0.0, length=(2,))
+    wrench_std: tuple[float, float] = setting(ge=0.0, length=(2,))
     multiplicative_std: float = setting(ge=0.0)
     wrench_correlation_s: float = setting(ge=0.0)
     actuator_time_constant_s: float = setting(ge=0.0)

@@ -48,10 +48,11 @@ def filter_noise(sim: SimulatorSettings, limits: Limits, mode: ModeSpec) -> Nois
     """
     a, s = sim.actuators, sim.sensors
     return NoiseModel(
-        velocity_std_mps=max(s.velocity_noise_std_mps, MIN_TWIST_STD),
-        angular_rate_std_radps=max(s.angular_rate_noise_std_radps, MIN_TWIST_STD),
-        force_std_N=a.force_noise_std_N,
-        torque_std_Nm=a.torque_noise_std_Nm,
+        twist_std=(
+            max(s.velocity_noise_std_mps, MIN_TWIST_STD),
+            max(s.angular_rate_noise_std_radps, MIN_TWIST_STD),
+        ),
+        wrench_std=(a.force_noise_std_N, a.torque_noise_std_Nm),
         multiplicative_std=a.multiplicative_noise_std,
         wrench_correlation_s=1.0 / sim.rate_hz,
         actuator_time_constant_s=a.time_constant_s,
@@ -197,7 +198,7 @@ def build_local_planner(
         scenario.local_planner,
         mode,
         scenario.limits,
-        (noise.velocity_std_mps, noise.angular_rate_std_radps),
+        noise.twist_std,
         cons,
     )
 

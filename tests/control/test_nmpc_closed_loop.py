@@ -1,6 +1,6 @@
 """Closed loop on the truth simulator (rattle6d.sim) with a 20 % parameter error.
 
-The simulator is the multibody plant of issue #4 with its default settings: the
+The simulator is the truth multibody plant with its default settings: the
 arm held by a 20 Hz joint servo, a 50 ms actuator lag, localization noise
 (1 mm, 2 mrad, 1 mm/s, 1 mrad/s). The controller gets the measured state and an
 estimate with mass -20 %, CoM offset x0.8 and inertia +20 %, and tracks a

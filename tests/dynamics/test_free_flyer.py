@@ -104,7 +104,7 @@ def test_inverse_dynamics_and_regressor_equal_pinocchio(dyn6):
 
 
 def test_three_dof_equals_paper_equations(dyn3):
-    """FACTS.md "Dynamics": the paper's 3-DOF equations with the classical acceleration."""
+    """The paper's 3-DOF equations (Sec. II-A) with the classical acceleration."""
     rng = np.random.default_rng(14)
     for _ in range(N_SAMPLES):
         m, cx, cy, izz = rng.uniform(1, 40), *rng.normal(scale=0.2, size=2), rng.uniform(0.05, 2)

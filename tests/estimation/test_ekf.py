@@ -161,8 +161,8 @@ def test_estimate_is_always_physical_even_with_wild_data(granite_robot):
 
 def test_settings_errors_are_one_line(granite_robot):
     noise = default_noise("granite")
-    with pytest.raises(SettingsError, match="velocity_std_mps must be > 0"):
-        _replace(noise, velocity_std_mps=0.0)
+    with pytest.raises(SettingsError, match=r"twist_std\[0\] must be > 0"):
+        _replace(noise, twist_std=(0.0, 0.001))
     with pytest.raises(SettingsError, match=r"prior_std.mass is not allowed here \(allowed: m, "):
         EkfSettings(prior_std={"mass": 1.0})
     with pytest.raises(EstimationError, match="'cz' has a prior or random walk but is not"):

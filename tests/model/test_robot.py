@@ -21,7 +21,7 @@ def test_granite_composite_reproduces_paper_table(granite_robot):
     assert round(combined.com_body_m[1], 3) == -0.115
     assert combined.com_body_m[0] == pytest.approx(0.0, abs=1e-8)
     # The paper prints 0.980; the parallel-axis composite of its own columns is
-    # 0.9818 (FACTS.md check), which is what a rigid attachment gives.
+    # 0.9818 (parallel-axis check of the paper's two columns), what a rigid attachment gives.
     izz_parallel_axis = (
         0.282
         + 0.015

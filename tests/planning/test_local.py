@@ -153,7 +153,7 @@ def test_planner_step_equals_free_flyer_dynamics():
 
 
 def test_planner_fim_matches_estimation_fisher(granite_planner, granite_coords, granite_prior):
-    """The planner's own (RK4-sensitivity) FIM equals #4's FisherModel along a plan."""
+    """The planner's own (RK4-sensitivity) FIM equals the estimator's FisherModel along a plan."""
     eta, prior, w = granite_prior
     plan = granite_planner.plan(START, WAYPOINT, eta, prior, gamma=0.0, weights=w, warm_start=False)
     assert plan.success
@@ -182,7 +182,7 @@ def test_information_aware_plan_beats_gamma_zero_granite(
         assert plan.status == "solved" and plan.fallback_used is None
         states_pin = simulate_pinocchio("granite", GRANITE_BODY, START, plan.inputs, plan.dt_s)
         check_feasible(granite_planner, plan, states_pin, WAYPOINT)
-        # information of the Pinocchio trajectory, by #4's FIM code
+        # information of the Pinocchio trajectory, by the estimator's FIM code
         f = fisher_information(
             fisher, twists("granite", states_pin).T, plan.inputs.T, eta, plan.dt_s
         )

@@ -20,7 +20,7 @@ def test_shipped_zone_files():
     assert keep_in.safe and not keep_out.safe
     assert len(keep_in.boxes) == 26 and len(keep_out.boxes) == 8
     assert keep_in.name == "ISS_US_FREEDOM"
-    jpm = keep_in.boxes[6]  # FACTS.md: the JPM keep-in box
+    jpm = keep_in.boxes[6]  # NASA zone data: the JPM keep-in box
     assert jpm.min_m == pytest.approx((9.8594838, -9.2364698, 3.7831272))
     assert jpm.max_m == pytest.approx((11.9950038, -2.7531998, 5.9180472))
     for box in keep_in.boxes + keep_out.boxes:

@@ -32,15 +32,8 @@ DEFAULT_STD_FLOOR = {
 
 def _default_weights() -> TrackingWeights:
     # the RATTLE authors' W_x = [10 (position), 5 (velocity), 1, ...], W_u = 1, W_N = 100
-    return TrackingWeights(
-        position=10.0,
-        attitude=1.0,
-        velocity=5.0,
-        angular_velocity=1.0,
-        force=1.0,
-        torque=1.0,
-        terminal=100.0,
-    )
+    w = dict(position=10.0, attitude=1.0, velocity=5.0)
+    return TrackingWeights(**w, angular_velocity=1.0, force=1.0, torque=1.0, terminal=100.0)
 
 
 @dataclass(frozen=True)

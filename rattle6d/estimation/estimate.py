@@ -1,0 +1,72 @@
+"""What the parameter EKF reports: its estimate, its counters, one update's outcome."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rattle6d.model.mode import NAMES_3DOF, NAMES_6DOF
+from rattle6d.model.parameters import InertialParameters
+
+
+@dataclass
+class EkfCounters:
+    """What the filter did with its measurements."""
+
+    predictions: int = 0
+    refused_predictions: int = 0
+    updates: int = 0
+    skipped_missing: int = 0
+    rejected_outliers: int = 0
+    resynchronised: int = 0
+    repaired_covariance: int = 0
+    reinflations: int = 0
+
+
+@dataclass(frozen=True)
+class UpdateReport:
+    """Outcome of one measurement update.
+
+    Attributes:
+        status: ``"updated"``, ``"initialised"``, ``"missing"``, ``"rejected"`` or
+            ``"resynchronised"``.
+        innovation: Measured minus predicted twist (NaN if missing).
+        nis: Normalised innovation squared (NaN if missing).
+        gate: Chi-square gate used.
+    """
+
+    status: str
+    innovation: np.ndarray
+    nis: float
+    gate: float
+
+
+@dataclass(frozen=True, eq=False)
+class Estimate:
+    """The filter's parameter estimate at one time.
+
+    Attributes:
+        time_s: Filter time [s].
+        names: Estimated named parameters.
+        coordinates: ``eta`` (filter coordinates) and ``covariance`` its covariance.
+        parameters: The estimated body (always physical).
+        named: Full named vector of the mode (NAMES_6DOF or NAMES_3DOF).
+        named_std: Delta-method std of ``named`` (0 for parameters not estimated).
+        counters: Copy of the filter's counters.
+    """
+
+    time_s: float
+    names: tuple[str, ...]
+    coordinates: np.ndarray
+    covariance: np.ndarray
+    parameters: InertialParameters
+    named: np.ndarray
+    named_std: np.ndarray
+    counters: EkfCounters = field(default_factory=EkfCounters)
+
+    def as_dict(self) -> dict[str, tuple[float, float]]:
+        """``{name: (value, std)}`` of the estimated parameters."""
+        names_all = NAMES_3DOF if len(self.named) == 4 else NAMES_6DOF
+        idx = {n: i for i, n in enumerate(names_all)}
+        return {n: (float(self.named[idx[n]]), float(self.named_std[idx[n]])) for n in self.names}
