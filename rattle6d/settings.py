@@ -154,7 +154,10 @@ def check_value(key: str, value: Any, c: Constraint) -> None:
         if c.length is not None and len(value) not in c.length:
             raise SettingsError(key, f"must have length {' or '.join(map(str, c.length))}", value)
         for i, item in enumerate(value):
-            if isinstance(item, int | float) and not isinstance(item, bool):
+            if isinstance(item, tuple | list):
+                for j, sub in enumerate(item):  # a table of rows: bounds apply to every number
+                    _check_number(f"{key}[{i}][{j}]", sub, c)
+            elif isinstance(item, int | float) and not isinstance(item, bool):
                 _check_number(f"{key}[{i}]", item, c)
             elif c.choices is not None and item not in c.choices:
                 allowed = ", ".join(map(str, c.choices))

@@ -7,6 +7,12 @@ EKF with the command that was applied; a local plan is made every replan
 period towards the global waypoint one local horizon ahead; the estimate is
 pushed into planner and controller every model-update period, and into the
 global planner on a replan (a scripted obstacle, or the robot leaving the plan).
+
+Localization loss: the loop's state is the latest measurement, propagated with
+the prediction model and the applied commands while none arrives. Once it is
+older than ``run.stale_measurement_s`` the robot is held: no new local plans,
+the controller tracks a rest state at the predicted stopping point; the first
+measurement afterwards ends the hold and triggers a local replan.
 """
 
 from __future__ import annotations
@@ -62,7 +68,11 @@ class RattleLoop:
         self.est_index = self.mode.parameter_indices(c.estimator.names)
         self.prior = c.estimator.coordinates.reference
         self.theta_used = c.estimator.estimate().named.copy()
-        self.x_meas = c.simulator.measure().state
+        first = c.simulator.measure()
+        self.x_meas = first.state
+        self.x_est = first.state if first.valid else c.simulator.state.copy()
+        self.last_valid_s = 0.0
+        self.hold_ref: np.ndarray | None = None
         self.gplan = None
         self.local: LocalStep | None = None
         self.plan_t0 = 0.0
@@ -101,7 +111,8 @@ class RattleLoop:
             if t >= self.next_model_update - 1e-9:
                 self.theta_used = c.estimator.estimate().named.copy()
                 self.next_model_update += s.run.model_update_period_s
-            if t >= self.next_local - 1e-9:
+            self._check_staleness(t)
+            if t >= self.next_local - 1e-9 and self.hold_ref is None:
                 self._local_plan(t)
             u = self._control(t, ctrl_dt)
             self._simulate_and_estimate(t, u, u_prev, ctrl_dt)
@@ -159,7 +170,7 @@ class RattleLoop:
         c = self.c
         fail = self.inject is not None and self.inject("local", t)
         result = self.local.plan(
-            t, self._safe_state(), self.gplan, self.theta_used, c.estimator.estimate(), fail=fail
+            t, self.x_est, self.gplan, self.theta_used, c.estimator.estimate(), fail=fail
         )
         self.counters.local_plan_ms.append(result.solve_ms)
         self.counters.local_fallbacks += int(result.fallback)
@@ -168,21 +179,54 @@ class RattleLoop:
         self.trace.local_plan_t0_s.append(t)
         self.next_local = t + self.scenario.local_planner.replan_period_s
 
+    def _check_staleness(self, t: float) -> None:
+        """Enter the hold when localization is stale, leave it when it is back."""
+        c, counters = self.c, self.counters
+        stale_s = t - self.last_valid_s
+        counters.max_stale_s = max(counters.max_stale_s, stale_s)
+        if stale_s > self.scenario.run.stale_measurement_s:
+            if self.hold_ref is None:
+                counters.sensor_outages += 1
+                counters.events.append((t, "hold: localization stale"))
+                self.hold_ref = self._stopping_state(self.x_est)
+            counters.hold_s += c.controller.settings.period_s
+        elif self.hold_ref is not None:
+            counters.events.append((t, "resume: localization back"))
+            self.hold_ref = None
+            self.next_local = t  # a fresh local plan from the measured state
+
+    def _stopping_state(self, x: np.ndarray) -> np.ndarray:
+        """Rest state where braking at 80 % of the force authority from ``x`` ends."""
+        mode = self.mode
+        v_world = velocity_world(mode, x)
+        speed = float(np.linalg.norm(v_world))
+        mass = float(self.theta_used[0])
+        accel = 0.8 * min(self.scenario.limits.force_body_N[: mode.n_lin]) / mass
+        rest = np.array(x, dtype=float)
+        if speed > 0:
+            rest[mode.position] += v_world * speed / (2 * accel)
+        rest[mode.twist] = 0.0
+        return rest
+
     def _control(self, t: float, ctrl_dt: float) -> np.ndarray:
         c = self.c
-        x_ref, u_ref = tracking_reference(
-            c.dynamics,
-            self.plan_states,
-            self.plan_inputs,
-            self.scenario.local_planner.dt_s,
-            t - self.plan_t0,
-            c.controller.n,
-            c.controller.settings.dt_s,
-        )
+        if self.hold_ref is not None:
+            x_ref = np.tile(self.hold_ref, (c.controller.n + 1, 1))
+            u_ref = np.zeros((c.controller.n, c.dynamics.nu))
+        else:
+            x_ref, u_ref = tracking_reference(
+                c.dynamics,
+                self.plan_states,
+                self.plan_inputs,
+                self.scenario.local_planner.dt_s,
+                t - self.plan_t0,
+                c.controller.n,
+                c.controller.settings.dt_s,
+            )
         theta = self.theta_used
         if self.inject is not None and self.inject("nmpc", t):
             theta = np.full_like(theta, np.nan)
-        step = c.controller.step(self._safe_state(), x_ref, u_ref, theta)
+        step = c.controller.step(self.x_est, x_ref, u_ref, theta)
         self.counters.nmpc_ms.append(step.solve_time_s * 1e3)
         self.counters.nmpc_fallbacks += int(bool(step.fallback))
         return np.asarray(step.u_body, dtype=float)
@@ -192,6 +236,7 @@ class RattleLoop:
         ekf, truth = c.estimator, c.simulator
         ekf.predict_to(t, u_prev)  # the previous command acted up to now
         n_events = len(truth.events)
+        fresh = False
         for m in truth.step(u, ctrl_dt):
             twist = m.twist_body if m.valid else None
             if (
@@ -206,9 +251,14 @@ class RattleLoop:
             self.counters.skipped_measurements += int(report.status == "missing")
             if m.valid:
                 self.x_meas = m.state
+                self.last_valid_s, fresh = m.time_s, True
                 tr.sensor_t_s.append(m.time_s)
                 tr.sensor_twist.append(m.twist_body.copy())
                 tr.sensor_u.append(u.copy())
+        if fresh:
+            self.x_est = np.asarray(self.x_meas, dtype=float)
+        else:  # no localization this period: propagate with the model and the command
+            self.x_est = c.dynamics.step_numeric(self.x_est, u, self.theta_used, ctrl_dt)
         if len(truth.events) > n_events:
             # a scripted grasp / release / swap: the robot knows, learning starts again
             ekf.reinflate(scale=1.0)
@@ -246,11 +296,6 @@ class RattleLoop:
         )
 
     # ---- helpers ------------------------------------------------------------------------------
-    def _safe_state(self) -> np.ndarray:
-        """The measurement, or (before the first valid one) the known start state."""
-        x = np.asarray(self.x_meas, dtype=float)
-        return x if np.all(np.isfinite(x)) else np.asarray(self.c.simulator.state, dtype=float)
-
     def _positions3(self, p: np.ndarray) -> np.ndarray:
         p = np.asarray(p, dtype=float)
         return p.copy() if p.shape[1] == 3 else np.column_stack([p, np.zeros(len(p))])

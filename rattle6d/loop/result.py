@@ -148,6 +148,12 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
             "skipped_measurements": c.skipped_measurements,
             "payload_changes": c.payload_changes,
         },
+        "localization": {
+            "outages": c.sensor_outages,
+            "hold_s": c.hold_s,
+            "max_stale_s": c.max_stale_s,
+        },
+        "events": [{"time_s": t, "event": what} for t, what in c.events],
         "estimator_counters": _counters(est),
     }
 

@@ -39,6 +39,10 @@ class RunSettings(Settings):
             [m/s] (position: the goal's tolerance).
         clearance_check_period_s: Period of the exact clearance check of the true
             robot against the world [s] (a negative clearance ends the run).
+        stale_measurement_s: Localization older than this puts the robot in hold [s]:
+            no new local plans, the state is propagated from the last measurement with
+            the applied commands, and the controller brings the robot to rest; the
+            loop resumes (with a new local plan) when measurements return.
         obstacle_events: Obstacles scripted to appear.
     """
 
@@ -47,6 +51,7 @@ class RunSettings(Settings):
     replan_deviation_m: float = setting(0.3, gt=0.0, le=100.0)
     goal_speed_tolerance_mps: float = setting(0.02, gt=0.0, le=10.0)
     clearance_check_period_s: float = setting(0.5, gt=0.0, le=60.0)
+    stale_measurement_s: float = setting(0.5, gt=0.0, le=60.0)
     obstacle_events: tuple[ObstacleEvent, ...] = setting(())
 
     def check(self) -> None:

@@ -121,6 +121,16 @@ def _convert(table: Table, key: str, hint: Any, optional: bool) -> Any:
             if not all(isinstance(v, str) for v in raw):
                 raise table.error(key, "must be a list of strings", raw)
             return tuple(raw)
+        if typing.get_origin(item) is tuple:  # rows of numbers, e.g. [[start, duration], ...]
+            if not all(isinstance(v, list) for v in raw):
+                raise table.error(key, "must be a list of lists of numbers", raw)
+            return tuple(
+                tuple(
+                    _number(x, lambda what, i=i, j=j, x=x: table.error(f"{key}[{i}][{j}]", what, x))
+                    for j, x in enumerate(row)
+                )
+                for i, row in enumerate(raw)
+            )
         return tuple(
             _number(v, lambda what, i=i, v=v: table.error(f"{key}[{i}]", what, v))
             for i, v in enumerate(raw)

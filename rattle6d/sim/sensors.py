@@ -53,6 +53,7 @@ class LocalizationSensor:
         """A sample of the true state ``x_true``."""
         s = self.settings
         lost = s.dropout_probability > 0 and self.dropout_rng.random() < s.dropout_probability
+        lost = lost or any(start <= time_s < start + length for start, length in s.outages)
         x = np.array(x_true, dtype=float)
         if self.mode.planar:
             x[0:2] += s.position_noise_std_m * self.rng.standard_normal(2)

@@ -42,6 +42,8 @@ class SensorSettings(Settings):
         velocity_noise_std_mps: Body linear-velocity noise per axis [m/s].
         angular_rate_noise_std_radps: Body angular-rate noise per axis [rad/s].
         dropout_probability: Probability that a measurement is lost (delivered invalid).
+        outages: Localization outages, each ``(start_s, duration_s)``: every sample in
+            ``[start, start + duration)`` is lost (a real fault, not a random dropout).
     """
 
     rate_hz: float = setting(62.5, gt=0.0, le=10000.0)
@@ -50,6 +52,13 @@ class SensorSettings(Settings):
     velocity_noise_std_mps: float = setting(0.001, ge=0.0)
     angular_rate_noise_std_radps: float = setting(0.001, ge=0.0)
     dropout_probability: float = setting(0.0, ge=0.0, lt=1.0)
+    outages: tuple[tuple[float, float], ...] = setting((), ge=0.0, le=86400.0)
+
+    def check(self) -> None:
+        """Each outage is a (start, duration) pair."""
+        for i, outage in enumerate(self.outages):
+            if len(outage) != 2:
+                raise SettingsError(f"outages[{i}]", "must be [start_s, duration_s]", outage)
 
 
 @dataclass(frozen=True)

@@ -208,3 +208,25 @@ payload = "granite_payload.urdf"
     assert std[after] > 5 * std[before]  # covariance re-opened at the grasp
     assert abs(m_est[before] - 19.568) / 19.568 < 0.05  # learnt the robot alone first
     assert abs(m_est[-1] - 31.368) / 31.368 < 0.03  # then the robot with its payload
+
+
+def test_localization_outage_holds_the_robot_at_rest_then_reaches_the_goal():
+    """10 s without a single measurement: the loop stops the robot, then resumes."""
+    scenario = rattle6d.load_scenario("granite_short", ["simulator.sensors.outages=[[4.0, 10.0]]"])
+    result = rattle6d.run(scenario, seed=0)
+    s = result.summary
+    assert s["status"] == "reached", s["status"]
+    assert s["min_clearance_m"] > 0
+    loc = s["localization"]
+    assert loc["outages"] == 1 and 9.0 <= loc["hold_s"] <= 10.0
+    assert loc["max_stale_s"] == pytest.approx(10.0, abs=0.1)
+    (t_hold, what_hold), (t_resume, what_resume) = [(e["time_s"], e["event"]) for e in s["events"]]
+    assert what_hold.startswith("hold") and what_resume.startswith("resume")
+    assert 4.0 < t_hold <= 4.0 + scenario.run.stale_measurement_s + 0.11
+    assert 14.0 <= t_resume <= 14.2
+    tr = result.outcome.trace
+    t = np.asarray(tr.t_s)
+    speed = np.linalg.norm(np.asarray(tr.x_true)[:, 3:5], axis=1)
+    at_rest = (t > t_hold + 3.0) & (t < t_resume)
+    assert np.median(speed[at_rest]) < 0.015  # brought to a controlled stop
+    assert any(t0 >= t_resume for t0 in tr.local_plan_t0_s)  # replanned on resuming
