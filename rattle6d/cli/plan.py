@@ -73,7 +73,10 @@ def plan_summary(plan: GlobalPlan) -> dict:
         "waypoint_times_s",
         "waypoints",
     )
-    return {k: d[k] for k in keys}
+    out = {k: d[k] for k in keys}
+    if "smoothing" in plan.extras:
+        out["smoothing"] = plan.extras["smoothing"]
+    return out
 
 
 def plan_command(args: argparse.Namespace) -> int:
@@ -107,6 +110,14 @@ def plan_command(args: argparse.Namespace) -> int:
             print(f"duration        {plan.duration_s:.1f} s")
             print(f"path length     {plan.path_length_m:.3f} m")
             print(f"min clearance   {plan.min_clearance_m:.3f} m")
+            sm = plan.extras.get("smoothing")
+            if sm:
+                print(
+                    f"post-processing {sm['status']}: length {sm['raw_length_m']:.3f} -> "
+                    f"{sm['length_m']:.3f} m, duration {sm['raw_duration_s']:.1f} -> "
+                    f"{sm['duration_s']:.1f} s (OMPL {plan.extras['ompl_solve_time_s']:.3f} s"
+                    f" + {sm['time_s']:.3f} s)"
+                )
         if args.out is not None:
             print(f"written         {args.out}")
     if plan.solved:

@@ -255,6 +255,28 @@ class CollisionWorld:
         assert best is not None
         return best
 
+    def parts_distance_m(
+        self, position_m: Sequence[float], rotation_world_body: np.ndarray
+    ) -> float:
+        """Signed distance of the exact parts at a pose [m] (:meth:`clearance` without points)."""
+        p = np.asarray(position_m, dtype=float)
+        R = np.asarray(rotation_world_body, dtype=float)
+        cb = coal.DistanceCallBackDefault()
+        cb.data.request.enable_signed_distance = True
+        best = _FAR_M
+        for part in self.parts:
+            pose = coal.Transform3s(
+                R @ part.placement_in_body[:3, :3], p + R @ part.placement_in_body[:3, 3]
+            )
+            obj = coal.CollisionObject(part.geometry, pose)
+            obj.computeAABB()
+            cb.data.result.clear()
+            cb.data.result.min_distance = _FAR_M
+            cb.data.done = False
+            self._manager.distance(obj, cb)
+            best = min(best, float(cb.data.result.min_distance))
+        return best
+
     @property
     def object_count(self) -> int:
         """Number of Coal objects in the broadphase (walls + keep-outs + obstacles)."""

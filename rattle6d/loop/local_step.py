@@ -10,12 +10,12 @@ import numpy as np
 
 from rattle6d.dynamics.state import quat_xyzw_from_rotation, rotation_from_quat_xyzw
 from rattle6d.estimation.ekf import Estimate, ParameterEkf
-from rattle6d.loop.world_constraints import plan_is_free
 from rattle6d.planning.gamma import GammaSchedule, build_gamma_schedule
 from rattle6d.planning.global_plan import GlobalPlan
 from rattle6d.planning.kinorrt import KinoPlanner
 from rattle6d.planning.local.outcome import Fallback
 from rattle6d.planning.local.planner import LocalPlanner
+from rattle6d.planning.local_plan_check import local_plan_is_free
 from rattle6d.scenario.scenario import Scenario
 
 
@@ -166,9 +166,8 @@ class LocalStep:
         return 0.5 * (cov + cov.T)
 
     def _is_free(self, states: np.ndarray) -> bool:
-        gp = self._gplanner
-        n = self.mode.n_lin
-        return plan_is_free(gp.collision, states[:, :n], n, gp.z_plane_m, gp.step_m)
+        """The exact parts at the planned attitudes, the planner's margin, motion covered."""
+        return local_plan_is_free(self._gplanner, states)
 
     def deviation_m(self, gplan: GlobalPlan, x_now: np.ndarray) -> float:
         """Distance of the robot from the rest of the global plan [m]."""

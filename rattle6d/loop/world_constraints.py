@@ -2,14 +2,13 @@
 
 The smooth constraints (:mod:`rattle6d.planning.local.constraints`) keep CM0 in
 the global planner's centre region and out of every obstacle grown by the
-robot's footprint radius; they are conservative, never exact. Every returned
-local plan is therefore re-checked against the Coal collision world, state by
-state and between states, before the loop uses it.
+robot's footprint radius; they are not exact. Every returned local plan is
+therefore re-checked with the exact robot parts at the planned attitudes
+(:func:`rattle6d.planning.local_plan_check.local_plan_is_free`) before the loop
+uses it.
 """
 
 from __future__ import annotations
-
-import itertools
 
 import numpy as np
 
@@ -75,22 +74,3 @@ def inflation_radius_m(robot, dim: int) -> float:
     corners = robot.collision_corners_in_body
     lo, hi = corners.min(axis=0), corners.max(axis=0)
     return float(np.min(np.minimum(-lo[:dim], hi[:dim])))
-
-
-def plan_is_free(
-    collision_world, positions_m: np.ndarray, dim: int, z_plane_m: float, step_m: float
-) -> bool:
-    """Whether every planned position, and the segments between them, are collision free.
-
-    Segments are sampled at ``step_m`` (the global planner's edge resolution),
-    so a plan cannot cut through a thin wall between two stages.
-    """
-    pts = np.asarray(positions_m, dtype=float)[:, :dim]
-    for a, b in itertools.pairwise(pts):
-        n = max(1, int(np.ceil(np.linalg.norm(b - a) / step_m)))
-        for s in np.linspace(0.0, 1.0, n + 1):
-            p = a + s * (b - a)
-            z = p[2] if dim == 3 else z_plane_m
-            if not collision_world.is_free(p[0], p[1], z):
-                return False
-    return True

@@ -36,6 +36,14 @@ class GlobalPlannerSettings(Settings):
         bounds_min_m: Lower corner of the box CM0 may visit [m] (none: the keep-in
             bounds).
         bounds_max_m: Upper corner of that box [m].
+        smoothing: Post-process every solved plan (shortcut, then re-time it) within
+            the same ``time_limit_s`` (:mod:`rattle6d.planning.smoothing`).
+        shortcut_spacing_m: Arc length between two points of the raw path that the
+            shortcut may join [m].
+        shortcut_passes: Greedy shortcut passes (the later ones through points of
+            the previous polyline).
+        time_shortcut_iterations: Random pairs of states of the trajectory that the
+            last stage tries to join by a faster steer.
     """
 
     planner: PlannerName = setting("rrt", choices=("rrt", "kpiece", "est"))
@@ -51,6 +59,10 @@ class GlobalPlannerSettings(Settings):
     velocity_weight_s: float = setting(5.0, gt=0.0, le=1000.0)
     bounds_min_m: tuple[float, float, float] | None = setting(None, nullable=True, length=(3,))
     bounds_max_m: tuple[float, float, float] | None = setting(None, nullable=True, length=(3,))
+    smoothing: bool = setting(True)
+    shortcut_spacing_m: float = setting(0.1, gt=0.0, le=10.0)
+    shortcut_passes: int = setting(2, ge=1, le=10)
+    time_shortcut_iterations: int = setting(30, ge=0, le=100000)
 
     def check(self) -> None:
         """Edge durations ordered; bounds given together and ordered."""

@@ -23,7 +23,9 @@ so that OMPL's Euclidean metric weighs them against positions.
 
 Determinism: OMPL's seed is set before each solve (the planner and its
 samplers are created after it), and RRT stops at its first exact solution, so
-a given seed gives the same plan as long as the time limit is not hit.
+a given seed gives the same plan as long as the time limit is not hit. The
+solution is then shortcut and re-timed within the same time limit
+(:mod:`rattle6d.planning.smoothing`, seeded the same way) and re-validated.
 """
 
 from __future__ import annotations
@@ -34,31 +36,29 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-from ompl import base as ob
-from ompl import control as oc
 from ompl import util as ou
 
 from rattle6d.collision.build import center_region
 from rattle6d.collision.edge import (
     check_period_s,
-    is_motion_free,
     max_step_m,
     sweep_margin_m,
 )
 from rattle6d.collision.robot_volume import CollisionPartLike, robot_volume
-from rattle6d.collision.world import CollisionWorld, position_is_free_exact
+from rattle6d.collision.world import CollisionWorld
 from rattle6d.exceptions import PlanningError
 from rattle6d.model.limits import Limits
 from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.planning.connectivity import provably_disconnected
-from rattle6d.planning.global_plan import GlobalPlan, PlanStatus, propagate, resample
+from rattle6d.planning.global_plan import GlobalPlan, PlanStatus
 from rattle6d.planning.global_settings import GlobalPlannerSettings
+from rattle6d.planning.kinorrt_setup import PLANNERS, build_simple_setup
+from rattle6d.planning.plan_validation import validate_plan
+from rattle6d.planning.smoothing import SmoothingStatus, smooth_plan
 from rattle6d.world.endpoints import Goal
 from rattle6d.world.geometry import Obstacle, World
 
 ou.setLogLevel(ou.LogLevel.LOG_WARN)
-
-_PLANNERS = {"rrt": oc.RRT, "kpiece": oc.KPIECE1, "est": oc.EST}
 
 
 @dataclass(frozen=True)
@@ -235,8 +235,8 @@ class KinoPlanner:
         seed = s.seed if seed is None else int(seed)
         name = s.planner if planner is None else planner
         limit = s.time_limit_s if time_limit_s is None else float(time_limit_s)
-        if name not in _PLANNERS:
-            raise PlanningError(f"planner must be one of {', '.join(_PLANNERS)}, got {name!r}")
+        if name not in PLANNERS:
+            raise PlanningError(f"planner must be one of {', '.join(PLANNERS)}, got {name!r}")
         if seed < 1:
             raise PlanningError(f"seed must be >= 1 (OMPL ignores 0), got {seed}")
         d = self.dim
@@ -262,7 +262,7 @@ class KinoPlanner:
                 PlanStatus.INVALID_GOAL, f"goal refused: {why}", solve_time_s=0.0, **base
             )
 
-        ss, _space, counters = self._setup(p0, v0, g0, goal, name, seed)
+        ss, _space, counters = build_simple_setup(self, p0, v0, g0, goal, name, seed)
         t0 = time.perf_counter()
         ss.solve(limit)
         solve_time = time.perf_counter() - t0
@@ -306,204 +306,39 @@ class KinoPlanner:
             extras=extras,
             **base,
         )
-        return self._finish(plan, goal)
+        return self._post_process(plan, goal, t0 + limit)
 
-    def _setup(self, p0, v0, g0, goal: Goal, name: str, seed: int):
-        d, s, b = self.dim, self.settings, self.bounds
-        w = s.velocity_weight_s
-        iw = 1.0 / w
-        inv_m = 1.0 / b.mass_kg
-        vmax2 = b.max_speed_mps**2
-        world = self.collision
-        world.clear_cache()
-        world.distance_queries = 0
-        z0 = self.z_plane_m
-        counters = [0]
-        is_free = world.is_free
-        # Sweep margin r(v) = h/2 (v + a h) = c0 + c1 v (rattle6d.collision.edge).
-        c1 = 0.5 * self.step_s
-        c0 = 0.5 * self.accel_norm_mps2 * self.step_s**2
+    def _post_process(self, plan: GlobalPlan, goal: Goal, deadline_s: float) -> GlobalPlan:
+        """Shortcut and re-time a raw plan (:mod:`~rattle6d.planning.smoothing`), re-validate.
 
-        level = ou.getLogLevel()
-        ou.setLogLevel(ou.LogLevel.LOG_NONE)
-        ou.RNG.setSeed(seed)
-        ou.setLogLevel(level)
-
-        space = ob.RealVectorStateSpace(2 * d)
-        sb = ob.RealVectorBounds(2 * d)
-        lo = list(self.region.min_m[:d]) + [-b.max_speed_mps * w] * d
-        hi = list(self.region.max_m[:d]) + [b.max_speed_mps * w] * d
-        sb.low = lo
-        sb.high = hi
-        space.setBounds(sb)
-        cspace = oc.RealVectorControlSpace(space, d)
-        cb = ob.RealVectorBounds(d)
-        cb.setLow(-b.force_bound_N)
-        cb.setHigh(b.force_bound_N)
-        cspace.setBounds(cb)
-        ss = oc.SimpleSetup(cspace)
-
-        if d == 2:
-
-            def valid(st) -> bool:
-                counters[0] += 1
-                vx = st[2] * iw
-                vy = st[3] * iw
-                v2 = vx * vx + vy * vy
-                if v2 > vmax2:
-                    return False
-                return is_free(st[0], st[1], z0, c0 + c1 * math.sqrt(v2))
-
-            def prop(st, c, t, r) -> None:
-                ax = c[0] * inv_m
-                ay = c[1] * inv_m
-                vx = st[2] * iw
-                vy = st[3] * iw
-                h = 0.5 * t * t
-                r[0] = st[0] + vx * t + ax * h
-                r[1] = st[1] + vy * t + ay * h
-                r[2] = (vx + ax * t) * w
-                r[3] = (vy + ay * t) * w
-        else:
-
-            def valid(st) -> bool:
-                counters[0] += 1
-                vx = st[3] * iw
-                vy = st[4] * iw
-                vz = st[5] * iw
-                v2 = vx * vx + vy * vy + vz * vz
-                if v2 > vmax2:
-                    return False
-                return is_free(st[0], st[1], st[2], c0 + c1 * math.sqrt(v2))
-
-            def prop(st, c, t, r) -> None:
-                ax = c[0] * inv_m
-                ay = c[1] * inv_m
-                az = c[2] * inv_m
-                vx = st[3] * iw
-                vy = st[4] * iw
-                vz = st[5] * iw
-                h = 0.5 * t * t
-                r[0] = st[0] + vx * t + ax * h
-                r[1] = st[1] + vy * t + ay * h
-                r[2] = st[2] + vz * t + az * h
-                r[3] = (vx + ax * t) * w
-                r[4] = (vy + ay * t) * w
-                r[5] = (vz + az * t) * w
-
-        ss.setStateValidityChecker(valid)
-        ss.setStatePropagator(prop)
-        si = ss.getSpaceInformation()
-        si.setPropagationStepSize(self.step_s)
-        lo_steps = max(1, math.ceil(s.control_duration_s[0] / self.step_s - 1e-9))
-        hi_steps = max(lo_steps, math.floor(s.control_duration_s[1] / self.step_s + 1e-9))
-        si.setMinMaxControlDuration(lo_steps, hi_steps)
-
-        start = space.allocState()
-        for i in range(d):
-            start[i] = p0[i]
-            start[d + i] = v0[i] * w
-        ss.setStartState(start)
-        goal_region = _GoalRegion(si, d, g0, goal.tolerance_m, s.goal_velocity_tolerance_mps, w)
-        ss.setGoal(goal_region)
-        if name != "rrt":
-            cells = [0.05 if d == 2 else 0.1] * d
-            space.registerDefaultProjection(
-                ob.RealVectorOrthogonalProjectionEvaluator(space, cells, list(range(d)))
+        ``solve_time_s`` then counts the OMPL solve and the post-processing (they
+        share the time limit); the raw plan is kept when no post-processed one
+        passes :meth:`_finish`.
+        """
+        extras = {**plan.extras, "ompl_solve_time_s": plan.solve_time_s}
+        if not self.settings.smoothing:
+            return validate_plan(self, replace(plan, extras=extras), goal)
+        smoothed, report = smooth_plan(plan, goal.position_m, self, deadline_s)
+        total = plan.solve_time_s + report.time_s
+        if smoothed is not None:
+            done = validate_plan(
+                self,
+                replace(
+                    smoothed, solve_time_s=total, extras={**extras, "smoothing": report.to_dict()}
+                ),
+                goal,
             )
-        ss.setPlanner(_PLANNERS[name](si))
-        # Keep Python objects alive as long as the setup.
-        ss._rattle_refs = (valid, prop, goal_region, start, space, cspace)  # type: ignore[attr-defined]
-        return ss, space, counters
-
-    # -- re-validation -------------------------------------------------------------------
-    def _finish(self, plan: GlobalPlan, goal: Goal) -> GlobalPlan:
-        """Check the plan node by node and edge by edge, resample waypoints, measure it."""
-        d, b = self.dim, self.bounds
-        states, controls, durations = plan.states, plan.controls_N, plan.durations_s
-
-        def fail(msg: str) -> GlobalPlan:
-            return replace(plan, status=PlanStatus.INVALID_PLAN, message=msg)
-
-        for k in range(len(durations)):
-            if np.any(np.abs(controls[k]) > b.force_bound_N * (1 + 1e-9)):
-                return fail(f"edge {k}: force {controls[k].tolist()} beyond the bound")
-            end = propagate(states[k], controls[k], b.mass_kg, durations[k])
-            if not np.allclose(end, states[k + 1], atol=1e-7):
-                return fail(f"edge {k}: node {k + 1} does not follow the dynamics")
-        for k, st in enumerate(states):
-            if np.linalg.norm(st[d:]) > b.max_speed_mps + 1e-9:
-                return fail(f"node {k}: speed beyond the limit")
-        times = plan.node_times_s
-        for k in range(len(durations)):
-
-            def at(t: float, k: int = k) -> tuple[tuple[float, float, float], float]:
-                x = propagate(states[k], controls[k], b.mass_kg, t)
-                return self._xyz(x[:d]), float(np.linalg.norm(x[d:]))
-
-            if not is_motion_free(
-                self.collision,
-                at,
-                float(durations[k]),
-                self.step_s * (1 + 1e-9),
-                self.accel_norm_mps2,
-            ):
-                return fail(f"edge {k} (t = {times[k]:.1f} s) is not collision-free")
-        goal_err = float(np.linalg.norm(states[-1][:d] - np.asarray(goal.position_m[:d])))
-        if (
-            goal_err >= goal.tolerance_m
-            or np.linalg.norm(states[-1][d:]) >= self.settings.goal_velocity_tolerance_mps
-        ):
-            return fail("the last state is not in the goal region")
-        wp_times, wps = resample(plan, self.settings.waypoint_period_s)
-        for t, st in zip(wp_times, wps, strict=True):
-            if np.linalg.norm(st[d:]) > b.max_speed_mps + 1e-9 or not position_is_free_exact(
-                self.collision, self._xyz(st[:d])
-            ):
-                return fail(f"waypoint at t = {t:.1f} s is not valid")
-        # Dense samples (one per step_m of travel) for length and clearance.
-        n = max(2, math.ceil(plan.duration_s / self.step_s) + 1)
-        ts = np.linspace(0.0, plan.duration_s, n)
-        pts = np.array([plan.state_at(t)[:d] for t in ts])
-        length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
-        clearance = min(self.bare.distance_m(*self._xyz(p)) for p in pts)
-        return replace(
-            plan,
-            waypoint_times_s=wp_times,
-            waypoints=wps,
-            path_length_m=length,
-            min_clearance_m=float(clearance),
+            if done.solved:
+                return done
+            report = replace(
+                report,
+                status=SmoothingStatus.REJECTED,
+                message=done.message,
+                length_m=report.raw_length_m,
+                duration_s=report.raw_duration_s,
+            )
+        return validate_plan(
+            self,
+            replace(plan, solve_time_s=total, extras={**extras, "smoothing": report.to_dict()}),
+            goal,
         )
-
-
-class _GoalRegion(ob.GoalSampleableRegion):
-    """Goal: ``|p - g| < tol`` and ``|v| < tol_v`` (distance scaled to position units)."""
-
-    def __init__(
-        self,
-        si,
-        dim: int,
-        goal_m: Sequence[float],
-        tol_m: float,
-        tol_v_mps: float,
-        velocity_weight_s: float,
-    ) -> None:
-        super().__init__(si)
-        self.dim = dim
-        self.g = list(goal_m)
-        self.scale = tol_m / tol_v_mps / velocity_weight_s
-        self.setThreshold(tol_m)
-
-    def distanceGoal(self, st) -> float:
-        d = self.dim
-        dp = math.sqrt(sum((st[i] - self.g[i]) ** 2 for i in range(d)))
-        dv = math.sqrt(sum(st[d + i] ** 2 for i in range(d))) * self.scale
-        return max(dp, dv)
-
-    def sampleGoal(self, st) -> None:
-        for i in range(self.dim):
-            st[i] = self.g[i]
-            st[self.dim + i] = 0.0
-
-    def maxSampleCount(self) -> int:
-        return 1 << 30

@@ -185,7 +185,7 @@ def test_payload_grasped_mid_run_restarts_learning(tmp_path):
         )
         + """
 [[simulator.payload_changes]]
-time_s = 6.0
+time_s = 3.0
 payload = "granite_payload.urdf"
 """
     )
@@ -199,12 +199,12 @@ payload = "granite_payload.urdf"
     tr = result.outcome.trace
     t = np.asarray(tr.t_s)
     m_true = np.asarray(tr.theta_true)[:, 0]
-    assert m_true[t < 5.9].max() == pytest.approx(19.568, abs=1e-3)
+    assert m_true[t < 2.9].max() == pytest.approx(19.568, abs=1e-3)
     assert m_true[-1] == pytest.approx(31.368, abs=1e-3)
     m_est = np.asarray(tr.theta_est)[:, 0]
     std = np.asarray(tr.theta_std)[:, 0]
-    before = np.argmax(t >= 5.9)
-    after = np.argmax(t >= 6.2)
+    before = np.argmax(t >= 2.9)
+    after = np.argmax(t >= 3.2)
     assert std[after] > 5 * std[before]  # covariance re-opened at the grasp
     assert abs(m_est[before] - 19.568) / 19.568 < 0.05  # learnt the robot alone first
     assert abs(m_est[-1] - 31.368) / 31.368 < 0.03  # then the robot with its payload

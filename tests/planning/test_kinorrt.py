@@ -108,9 +108,13 @@ def test_refused_start_and_goal(granite):
     assert plan.status is PlanStatus.INVALID_GOAL
 
 
-def test_replan_from_a_moving_state_around_a_new_obstacle(granite, granite_plan):
+def test_replan_from_a_moving_state_around_a_new_obstacle(granite):
     s, parts = granite
-    old = granite_plan
+    # the raw OMPL plan wanders: an obstacle on it 0.8 of the way is far enough ahead
+    raw = dataclasses.replace(
+        s, global_planner=dataclasses.replace(s.global_planner, smoothing=False)
+    )
+    old = plan_scenario(raw, seed=1, parts=parts)
     T = old.duration_s
     current = old.state_at(0.2 * T)
     blocker_at = old.state_at(0.8 * T)[:2]  # far enough ahead to avoid it
@@ -121,7 +125,10 @@ def test_replan_from_a_moving_state_around_a_new_obstacle(granite, granite_plan)
         length_m=2.0,
         name="new",
     )
-    kp = build_global_planner(s, parts)
+    on = dataclasses.replace(
+        s, global_planner=dataclasses.replace(s.global_planner, smoothing=True)
+    )
+    kp = build_global_planner(on, parts)
     assert (
         kp.with_changes(extra_obstacles=[new]).collision.distance_m(
             float(blocker_at[0]), float(blocker_at[1]), 0.0
@@ -132,6 +139,7 @@ def test_replan_from_a_moving_state_around_a_new_obstacle(granite, granite_plan)
         current[:2], current[2:], s.goal, seed=3, time_limit_s=5.0
     )
     assert plan.solved, plan.message
+    assert plan.extras["smoothing"]["status"] == "smoothed"  # post-processed from a moving start
     assert plan.mass_kg == 2 * old.mass_kg
     np.testing.assert_allclose(plan.states[0], current, atol=1e-12)
     moved = dataclasses.replace(

@@ -26,7 +26,7 @@ def test_json_summary_and_out_file(tmp_path, capsys):
     code = run(
         [
             "plan",
-            str(SCENARIOS / "granite_payload.toml"),
+            str(SCENARIOS / "granite_short.toml"),
             "--seed",
             "2",
             "--json",
@@ -46,15 +46,16 @@ def test_json_summary_and_out_file(tmp_path, capsys):
     ):
         assert key in summary
     assert summary["solved"] is True and summary["seed"] == 2
+    assert summary["smoothing"]["length_m"] <= summary["smoothing"]["raw_length_m"]
     assert len(summary["waypoints"][0]) == 4  # x, y, vx, vy
     full = json.loads(out.read_text())
-    assert full["scenario"] == "granite_payload"
+    assert full["scenario"] == "granite_short"
     assert full["waypoints"] == summary["waypoints"]
     assert len(full["durations_s"]) == len(full["states"]) - 1
 
 
 def test_text_summary(capsys):
-    assert run(["plan", str(SCENARIOS / "granite_payload.toml"), "--planner", "rrt"]) == 0
+    assert run(["plan", str(SCENARIOS / "granite_short.toml"), "--planner", "rrt"]) == 0
     text = capsys.readouterr().out
     for label in ("solved", "solve time", "waypoints", "duration", "path length", "min clearance"):
         assert label in text
