@@ -60,3 +60,7 @@ class VizError(Rattle6dError):
 
 class OutputError(Rattle6dError):
     """An output file or folder cannot be written."""
+
+
+class DeadlineError(Rattle6dError):
+    """A wall-time budget was not a positive number of seconds, or the platform cannot fork."""

@@ -34,7 +34,10 @@ class NmpcSettings(Settings):
         weights: Tracking weights (Q, R, terminal multiplier).
         max_qp_iterations: Cap on ProxQP iterations per step.
         qp_eps_abs: ProxQP absolute tolerance.
-        time_budget_s: A step taking longer than this is discarded (fallback "late").
+        time_budget_s: A step taking longer than this is discarded (fallback "late"): a
+            safety net, one control period by default (a step is bounded by
+            construction: one linearisation, a capped QP, ~1 ms), so a merely slow
+            machine flies the same commands; each late step is listed in the summary.
         max_shifted_fallback_steps: Consecutive fallback steps served from the shifted
             previous input sequence before the braking law takes over.
         braking_speed_mps: Speed at which the braking law saturates the force [m/s].
@@ -51,7 +54,7 @@ class NmpcSettings(Settings):
     weights: TrackingWeights = setting(factory=_default_weights)
     max_qp_iterations: int = setting(200, ge=1, le=100000)
     qp_eps_abs: float = setting(1e-7, gt=0.0, le=1.0)
-    time_budget_s: float = setting(0.05, gt=0.0, le=60.0)
+    time_budget_s: float = setting(0.1, gt=0.0, le=60.0)
     max_shifted_fallback_steps: int = setting(5, ge=0, le=1000)
     braking_speed_mps: float = setting(0.02, gt=0.0)
     braking_rate_radps: float = setting(0.02, gt=0.0)

@@ -30,6 +30,7 @@ class LocalResult:
         fallback: The plan is a fallback (global plan segment), not a fresh solve.
         status: Solver status text.
         gamma: Information weight used.
+        deadline_misses: Solves abandoned at the replan's wall-time budget.
     """
 
     states: np.ndarray
@@ -38,6 +39,7 @@ class LocalResult:
     fallback: bool
     status: str
     gamma: float
+    deadline_misses: int = 0
 
 
 class LocalStep:
@@ -125,12 +127,16 @@ class LocalStep:
         if plan.fallback_used not in (None, Fallback.GAMMA_ZERO):
             # the planner's own fallbacks (shifted previous plan, braking, hold) would stall
             # the robot; the global segment is dynamically feasible and collision checked
-            return LocalResult(*segment, ms, True, f"{plan.status.value}: global segment", gamma)
+            why = f"{plan.status.value}: global segment"
+            return LocalResult(*segment, ms, True, why, gamma, plan.deadline_misses)
         if not self._is_free(plan.states):
             self.rejected_unsafe += 1
-            return LocalResult(*segment, ms, True, "unsafe plan: global segment", gamma)
+            why = "unsafe plan: global segment"
+            return LocalResult(*segment, ms, True, why, gamma, plan.deadline_misses)
         status = plan.fallback_used.value if plan.fallback_used else plan.status.value
-        return LocalResult(plan.states, plan.inputs, ms, not plan.success, status, plan.gamma)
+        return LocalResult(
+            plan.states, plan.inputs, ms, not plan.success, status, plan.gamma, plan.deadline_misses
+        )
 
     def planner_inputs(self, t_s: float, x_now: np.ndarray, gplan: GlobalPlan, estimate: Estimate):
         """What the loop hands the local planner at ``t_s``.

@@ -22,6 +22,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from rattle6d.control.result import ControlStatus
 from rattle6d.dynamics.state import position3, rotation_world_body, velocity_world
 from rattle6d.estimation.crlb import efficiency, posterior_crlb
 from rattle6d.estimation.ekf import Estimate
@@ -163,6 +164,7 @@ class RattleLoop:
             self.next_local = t  # replan locally on the new global plan now
         else:
             self.counters.global_failures += 1
+            self.counters.events.append((t, f"global replan failed: {new_plan.message}"))
             if new_obstacles:
                 self.local.replace_global_planner(self.gplanner)  # respect the new world
 
@@ -174,6 +176,11 @@ class RattleLoop:
         )
         self.counters.local_plan_ms.append(result.solve_ms)
         self.counters.local_fallbacks += int(result.fallback)
+        if result.deadline_misses:
+            self.counters.local_deadline_misses += result.deadline_misses
+            self.counters.events.append(
+                (t, f"local plan abandoned at its deadline ({result.status})")
+            )
         self.plan_t0, self.plan_states, self.plan_inputs = t, result.states, result.inputs
         self.trace.local_plans.append(self._positions3(result.states[:, : self.mode.n_lin]))
         self.trace.local_plan_t0_s.append(t)
@@ -229,6 +236,9 @@ class RattleLoop:
         step = c.controller.step(self.x_est, x_ref, u_ref, theta)
         self.counters.nmpc_ms.append(step.solve_time_s * 1e3)
         self.counters.nmpc_fallbacks += int(bool(step.fallback))
+        if step.status is ControlStatus.LATE:
+            self.counters.nmpc_late += 1
+            self.counters.events.append((t, f"NMPC step late ({step.solve_time_s * 1e3:.0f} ms)"))
         return np.asarray(step.u_body, dtype=float)
 
     def _simulate_and_estimate(self, t: float, u, u_prev, ctrl_dt: float) -> None:

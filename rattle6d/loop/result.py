@@ -141,7 +141,9 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
         "nmpc_ms": _stats(c.nmpc_ms),
         "fallbacks": {
             "local_plan": c.local_fallbacks,
+            "local_plan_deadline": c.local_deadline_misses,
             "nmpc": c.nmpc_fallbacks,
+            "nmpc_late": c.nmpc_late,
             "global_replans": c.global_replans,
             "global_replan_failures": c.global_failures,
             "rejected_measurements": c.rejected_measurements,

@@ -40,7 +40,9 @@ class LoopCounters:
     local_plan_ms: list[float] = field(default_factory=list)
     nmpc_ms: list[float] = field(default_factory=list)
     local_fallbacks: int = 0
+    local_deadline_misses: int = 0
     nmpc_fallbacks: int = 0
+    nmpc_late: int = 0
     global_replans: int = 0
     global_failures: int = 0
     rejected_measurements: int = 0

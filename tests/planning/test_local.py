@@ -298,3 +298,37 @@ def test_iss_information_aware_plan_beats_gamma_zero():
         f = fisher_information(fisher, twists("iss", states_pin).T, plan.inputs.T, eta, plan.dt_s)
         outcome[gamma] = criterion_value(prior + f, w, "A")
     assert outcome[10.0] < 0.9 * outcome[0.0], outcome
+
+
+class _NeverReturns:
+    """Stands in for a built nlpsol whose solve never ends (fatrop's NaN-KKT hang)."""
+
+    def __call__(self, **inputs):
+        import time
+
+        while True:
+            time.sleep(1.0)
+
+    def stats(self):
+        return {}
+
+
+def test_replan_deadline_abandons_a_hung_solve_and_falls_back(granite_coords, granite_prior):
+    """A solve that never returns is abandoned at the replan's budget; a fallback comes back."""
+    eta, prior, w = granite_prior
+    planner = make_planner(
+        "granite",
+        (),
+        granite_coords.to_named_fn,
+        horizon_steps=10,
+        replan_period_s=1.0,
+        time_budget_fraction=0.5,
+    )
+    good = planner.plan(START, np.r_[0.05, 0.02, 0, 0, 0, 0], eta, prior, 0.0, weights=w)
+    assert good.success and good.deadline_misses == 0
+    for nlp in (planner.nlps.cold, planner.nlps.warm, *planner.nlps.tracking.values()):
+        object.__setattr__(nlp, "solver", _NeverReturns())
+    plan = planner.plan(good.states[2], np.r_[0.05, 0.02, 0, 0, 0, 0], eta, prior, 10.0, weights=w)
+    assert plan.status == "deadline" and not plan.success
+    assert plan.deadline_misses == 1  # the rest of the chain found no time left
+    assert plan.fallback_used == "shifted_previous"

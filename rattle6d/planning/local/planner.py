@@ -97,6 +97,8 @@ class LocalPlanner:
         self._pd_cold_fn = pd_rollout_function(self.model, self.u_max, dt, n, 0.8 * n * dt)
         self._previous: LocalPlan | None = None
         self._last_eta: np.ndarray | None = None
+        self._deadline: float | None = None
+        self._misses = 0
 
     # ---- public -----------------------------------------------------------------------
     def reset(self) -> None:
@@ -134,6 +136,8 @@ class LocalPlanner:
             The plan (with its status and fallback, see :class:`LocalPlan`).
         """
         t0 = time.perf_counter()
+        self._deadline = t0 + self.settings.time_budget_s
+        self._misses = 0
         try:
             problem = local_problem(
                 self.mode,
@@ -168,7 +172,7 @@ class LocalPlanner:
             attempts = WARM_CAPPED_ATTEMPTS if strategy.warm_iteration_cap is not None else 0
             spent = 0
             for _ in range(attempts if gamma > 0 else 0):  # each from the last iterate
-                sol = nlps.solve(problem, states, inputs, gamma, warm=True, nlp=nlps.capped())
+                sol = self._solve(problem, states, inputs, gamma, warm=True, nlp=nlps.capped())
                 spent += max(sol.iterations, 0)
                 if sol.ok:
                     return self._keep(problem, sol.with_iterations(spent), None, t0)
@@ -183,7 +187,7 @@ class LocalPlanner:
             states = np.vstack([problem.x_start[None, :], np.asarray(x_pd).T])
             inputs = np.asarray(u_pd).T
             if strategy.presolve_gamma_zero and gamma > 0:
-                sol = nlps.solve(problem, states, inputs, 0.0, warm=False)
+                sol = self._solve(problem, states, inputs, 0.0, warm=False)
                 if sol.ok:
                     states, inputs, warm = sol.states, sol.inputs, True
                     best = self._capped_passes(problem, states, inputs)
@@ -192,24 +196,32 @@ class LocalPlanner:
                         return self._keep(problem, best, None, t0)
             elif gamma > 0 and strategy.cold_iteration_cap is not None:
                 # RTI-like cold start: the capped iterate, re-simulated, when feasible
-                sol = nlps.solve(problem, states, inputs, gamma, warm=False, nlp=nlps.cold_capped())
+                sol = self._solve(
+                    problem, states, inputs, gamma, warm=False, nlp=nlps.cold_capped()
+                )
                 if sol.ok:
                     return self._keep(problem, sol, None, t0)
                 if sol.finite:
                     states, inputs, warm = sol.states, sol.inputs, True
-        sol = nlps.solve(problem, states, inputs, gamma, warm)
+        sol = self._solve(problem, states, inputs, gamma, warm)
         passes = self.settings.reference_passes if self.formulation == "projected" else 1
         for _ in range(passes - 1):
             if not sol.ok:
                 break
-            sol = nlps.solve(problem, sol.states, sol.inputs, gamma, warm=True)
+            sol = self._solve(problem, sol.states, sol.inputs, gamma, warm=True)
         if sol.ok:
             return self._keep(problem, sol, None, t0)
         if gamma > 0:
-            retry = nlps.solve(problem, states, inputs, 0.0, warm=warm)
+            retry = self._solve(problem, states, inputs, 0.0, warm=warm)
             if retry.ok:
                 return self._keep(problem, retry, Fallback.GAMMA_ZERO, t0, sol)
         return self._fallback(problem.x_start, sol.status, sol.message, t0, gamma, problem)
+
+    def _solve(self, problem, states, inputs, gamma, warm, nlp=None) -> SolveOutcome:
+        """One solve, abandoned at the replan's deadline (counted)."""
+        sol = self.nlps.solve(problem, states, inputs, gamma, warm, nlp, deadline=self._deadline)
+        self._misses += sol.status is LocalStatus.DEADLINE and sol.message != "no time left"
+        return sol
 
     def _capped_passes(self, problem: LocalProblem, states, inputs) -> SolveOutcome | None:
         """Up to ``cold_capped_passes`` capped warm solves in a row; the last good one."""
@@ -218,7 +230,7 @@ class LocalPlanner:
             return None
         best, total = None, 0
         for _ in range(passes):
-            sol = self.nlps.solve(
+            sol = self._solve(
                 problem, states, inputs, problem.gamma, warm=True, nlp=self.nlps.capped()
             )
             total += max(sol.iterations, 0)
@@ -270,6 +282,7 @@ class LocalPlanner:
             solver=self.settings.solver,
             formulation=self.formulation,
             message=sol.message if failed is None else failed.message,
+            deadline_misses=self._misses,
         )
         self._previous = plan
         return plan
@@ -310,6 +323,7 @@ class LocalPlanner:
             solver=self.settings.solver,
             formulation=self.formulation,
             message=message,
+            deadline_misses=self._misses,
         )
 
 

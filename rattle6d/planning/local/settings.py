@@ -96,6 +96,12 @@ class LocalPlannerSettings(Settings):
             ``tools/bench_local.py`` before setting it.
         cold_capped_mu_init: Initial barrier of that capped cold solve.
         expand: Expand the NLP to SX before solving (faster evaluations).
+        time_budget_fraction: Wall-time budget of one replan, as a fraction of
+            ``replan_period_s``: every solve runs where it can be abandoned
+            (:mod:`rattle6d.deadline`) and a replan out of time returns its fallback.
+            A safety net for a solver that hangs (fatrop has no time limit of its
+            own); normal solves stay far below it, so it never changes a result on a
+            merely slow machine.
     """
 
     dt_s: float = setting(0.3, gt=0.0, le=60.0)
@@ -132,6 +138,12 @@ class LocalPlannerSettings(Settings):
     cold_iteration_cap: int = setting(0, ge=0)
     cold_capped_mu_init: float = setting(0.01, gt=0.0)
     expand: bool = setting(True)
+    time_budget_fraction: float = setting(0.5, gt=0.0, le=1.0)
+
+    @property
+    def time_budget_s(self) -> float:
+        """Wall-time budget of one replan [s]."""
+        return self.time_budget_fraction * self.replan_period_s
 
     def check(self) -> None:
         """Caps within the iteration limit; information stages within the horizon."""

@@ -10,11 +10,14 @@ constraint.
 
 from __future__ import annotations
 
+import os
 import time
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 
+from rattle6d.deadline import call_function
 from rattle6d.model.limits import Limits
 from rattle6d.planning.local.model import InformationModel, vech_numpy
 from rattle6d.planning.local.nlp import BuiltNlp, build_nlp
@@ -106,6 +109,7 @@ class NlpSet:
         gamma: float,
         warm: bool,
         nlp: BuiltNlp | None = None,
+        deadline: float | None = None,
     ) -> SolveOutcome:
         """Solve from the guess ``(states, inputs)`` with weight ``gamma``.
 
@@ -116,6 +120,9 @@ class NlpSet:
             gamma: Information weight (0: the tracking-only NLP).
             warm: Use the warm-start interior-point settings.
             nlp: A capped NLP to use instead (its iterate may be accepted re-simulated).
+            deadline: ``time.perf_counter()`` by which the solve must be done; the
+                solve runs where it can be abandoned (:func:`rattle6d.deadline.call_function`)
+                and an abandoned one is a ``DEADLINE`` outcome. ``None``: in process.
         """
         t0 = time.perf_counter()
         tracking = gamma == 0.0
@@ -126,8 +133,12 @@ class NlpSet:
         proj = self.directions(problem, states, inputs) if projected else None
         p = self._parameters(problem, gamma, proj)
         w0 = self._pack(nlp, problem, states, inputs, proj)
-        sol = nlp.solver(x0=w0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
-        stats = nlp.solver.stats()
+        call = self._call(
+            nlp, deadline, x0=w0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg
+        )
+        if isinstance(call, SolveOutcome):
+            return replace(call, gamma=gamma, wall_s=time.perf_counter() - t0)
+        sol, stats = call
         w = np.asarray(sol["x"]).ravel()
         g = np.asarray(sol["g"]).ravel()
         viol = float(np.max(np.r_[0.0, nlp.lbg - g, g - nlp.ubg])) if g.size else 0.0
@@ -154,6 +165,22 @@ class NlpSet:
         return SolveOutcome(
             ok, status, message, states_out, inputs_out, iterations, gamma, time.perf_counter() - t0
         )
+
+    def _call(self, nlp: BuiltNlp, deadline: float | None, **inputs):
+        """``(outputs, stats)`` of one solver call, or the ``DEADLINE`` / ``ERROR`` outcome."""
+        if deadline is None or not hasattr(os, "fork"):
+            out = nlp.solver(**inputs)
+            return {k: np.asarray(v) for k, v in out.items()}, nlp.solver.stats()
+        n, model = self.settings.horizon_steps, self.model
+        nan = (np.full((n + 1, model.nx), np.nan), np.full((n, model.nu), np.nan))
+        remaining = deadline - time.perf_counter()
+        if not remaining > 0:
+            return SolveOutcome(False, LocalStatus.DEADLINE, "no time left", *nan, -1, 0.0)
+        outcome = call_function(nlp.solver, remaining, **inputs)
+        if outcome.completed:
+            return outcome.value.outputs, outcome.value.stats
+        status = LocalStatus.DEADLINE if outcome.timed_out else LocalStatus.ERROR
+        return SolveOutcome(False, status, outcome.message, *nan, -1, 0.0)
 
     def rollout(self, x_start: np.ndarray, inputs: np.ndarray, eta: np.ndarray) -> np.ndarray:
         """States of ``inputs`` applied from ``x_start`` (N+1, nx)."""
