@@ -88,3 +88,93 @@ def jsonable(value: Any) -> Any:
 def write_json_atomic(path: Path | str, payload: dict) -> Path:
     """Write a JSON object atomically (NaN / inf become ``null``)."""
     return write_text_atomic(path, json.dumps(jsonable(payload), indent=2, allow_nan=False) + "\n")
+
+
+_RENAME_EXCHANGE = 2  # renameat2 flag (Linux >= 3.15)
+_AT_FDCWD = -100
+
+
+def _renameat2():
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return None
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    return fn
+
+
+def output_folder(out_dir: Path | str) -> Path:
+    """Check before any work that ``out_dir`` can become a folder of results.
+
+    Returns:
+        The folder path (it need not exist yet).
+
+    Raises:
+        OutputError: It names a file, or its parent cannot be created or written.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"--out {out} is a file; give a folder (it is created if missing)")
+    parent = out.resolve().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        probe = Path(tempfile.mkdtemp(prefix=f".{out.name}.check.", dir=parent))
+        probe.rmdir()
+    except OSError as err:
+        raise OutputError(f"cannot write results in {parent}: {err.strerror or err}") from None
+    return out
+
+
+def write_folder_atomic(out_dir: Path | str, fill: Callable[[Path], None]) -> Path:
+    """Make ``out_dir`` hold exactly what ``fill(tmp_dir)`` writes, or leave it as it was.
+
+    The files are written into a fresh sibling folder, then the two folders are
+    swapped in one step (``renameat2(RENAME_EXCHANGE)``; without it, two renames
+    with Ctrl-C held off between them) and the previous content is removed. An
+    interruption at any moment leaves either the earlier run intact or the new one
+    complete, never a mixture.
+
+    Raises:
+        OutputError: The folder cannot be written.
+    """
+    import shutil
+    import signal
+
+    out = output_folder(out_dir)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.resolve().parent))
+    try:
+        fill(tmp)
+        for f in tmp.iterdir():  # the files' data is on disk before the swap
+            if f.is_file():
+                with open(f, "rb") as handle:
+                    os.fsync(handle.fileno())
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            swapped = False
+            if out.exists():
+                fn = _renameat2()
+                if (
+                    fn is not None
+                    and fn(_AT_FDCWD, bytes(tmp), _AT_FDCWD, bytes(out), _RENAME_EXCHANGE) == 0
+                ):
+                    swapped = True  # tmp now holds the earlier run
+                else:
+                    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=tmp.parent))
+                    old.rmdir()
+                    os.rename(out, old)
+                    os.rename(tmp, out)
+                    tmp = old
+                    swapped = True
+            if not swapped:
+                os.rename(tmp, out)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
+    except OSError as err:
+        raise OutputError(f"cannot write {out}: {err.strerror or err}") from None
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return out

@@ -46,3 +46,14 @@ def positive_float(text: str) -> float:
     if not value > 0.0 or not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
     return value
+
+
+def add_set_option(parser: argparse.ArgumentParser) -> None:
+    """``--set section.key=value`` (repeatable): scenario overrides, validated like the file."""
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a scenario setting (repeatable), e.g. --set local_planner.gamma.gamma0=5",
+    )

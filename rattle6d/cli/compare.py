@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
-from concurrent.futures import ProcessPoolExecutor
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from rattle6d.cli.args import nonnegative_int, positive_int
+from rattle6d.cli.args import add_set_option, nonnegative_int, positive_int
 
 
 def add_compare_parser(sub) -> None:
@@ -17,35 +18,57 @@ def add_compare_parser(sub) -> None:
     c.add_argument("--first-seed", type=nonnegative_int, default=0)
     c.add_argument("--jobs", type=positive_int, default=2)
     c.add_argument("--out", type=Path, default=None)
+    add_set_option(c)
     c.set_defaults(func=compare_command)
 
 
-def _one_run(job: tuple[str, int, bool, str]) -> dict:
+def _one_run(job: tuple[str, tuple[str, ...], int, bool, str]) -> dict:
+    import os
+
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     from rattle6d.loop import run
     from rattle6d.scenario import load_scenario
 
-    path, seed, nominal, out = job
-    result = run(load_scenario(path), seed=seed, nominal=nominal)
+    path, overrides, seed, nominal, out = job
+    result = run(load_scenario(path, overrides), seed=seed, nominal=nominal)
     result.write(out, figures=False)
     return result.summary
 
 
 def compare_command(args: argparse.Namespace) -> int:
-    """K info-aware and K nominal runs in parallel processes, and the paper-style table."""
-    from rattle6d.files import write_json_atomic
+    """K info-aware and K nominal runs in parallel processes, and the paper-style table.
+
+    Returns:
+        0 when every run reached its goal, else 1.
+    """
+    from tqdm import tqdm
+
+    from rattle6d.files import output_folder, write_json_atomic
     from rattle6d.scenario import load_scenario
     from rattle6d.viz import plot_comparison
 
-    scenario = load_scenario(args.scenario)
-    out = args.out or Path("runs") / f"{scenario.name}-compare"
+    scenario = load_scenario(args.scenario, args.set)
+    out = output_folder(args.out or Path("runs") / f"{scenario.name}-compare")
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     jobs = [
-        (str(args.scenario), s, nominal, str(out / f"{'nominal' if nominal else 'info'}-{s}"))
+        (
+            str(scenario.source),
+            tuple(args.set),
+            s,
+            nominal,
+            str(out / f"{'nominal' if nominal else 'info'}-{s}"),
+        )
         for s in seeds
         for nominal in (False, True)
     ]
+    summaries: list = [None] * len(jobs)
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        summaries = list(pool.map(_one_run, jobs))
+        futures = {pool.submit(_one_run, job): i for i, job in enumerate(jobs)}
+        done = tqdm(total=len(jobs), unit="run", desc="compare", file=sys.stderr, disable=None)
+        for future in as_completed(futures):
+            summaries[futures[future]] = future.result()
+            done.update()
+        done.close()
     info = [s for s, j in zip(summaries, jobs, strict=True) if not j[2]]
     nominal = [s for s, j in zip(summaries, jobs, strict=True) if j[2]]
     table = comparison_table(info, nominal)
@@ -62,7 +85,10 @@ def compare_command(args: argparse.Namespace) -> int:
     plot_comparison(info, nominal, out / "compare.png")
     print_comparison(table)
     print(f"wrote {out}/compare.json, compare.png")
-    return 0
+    failed = [r for r in (*info, *nominal) if not r["reached_goal"]]
+    if failed:
+        print(f"{len(failed)} of {len(jobs)} runs did not reach the goal", file=sys.stderr)
+    return 1 if failed else 0
 
 
 def comparison_table(info: list[dict], nominal: list[dict]) -> dict:

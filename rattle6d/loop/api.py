@@ -15,7 +15,8 @@ def run(
         scenario: A parsed scenario (:func:`rattle6d.load_scenario`).
         seed: Seed of the simulator noise and the global planner.
         nominal: ``True`` for the baseline: gamma = 0 everywhere.
-        progress: Optional callback ``(time_s, phase, estimate)`` per control step.
+        progress: Optional callback ``(time_s, planned_end_s, phase, estimate)`` per
+            control step (:class:`rattle6d.cli.progress.RunProgress` draws a bar).
         inject: Test hook making a layer fail (see :func:`rattle6d.loop.rattle.run_loop`).
 
     Returns:

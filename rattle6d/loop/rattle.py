@@ -32,7 +32,7 @@ from rattle6d.loop.reference import tracking_reference
 from rattle6d.loop.trace import LoopCounters, LoopOutcome, LoopTrace
 from rattle6d.scenario.scenario import Scenario
 
-Progress = Callable[[float, str, Estimate], None]
+Progress = Callable[[float, float, str, Estimate], None]
 Inject = Callable[[str, float], bool]
 
 
@@ -43,7 +43,8 @@ class RattleLoop:
         components: The layers (:func:`rattle6d.loop.components.build_components`).
         seed: The run's seed (offsets the global planner's seed).
         nominal: ``True`` runs with gamma = 0 everywhere (the comparison baseline).
-        progress: Called every control step with (time, phase, estimate).
+        progress: Called every control step with (time, planned end time, phase,
+            estimate); the planned end is the global plan's, updated on replans.
         inject: Test hook: ``inject(what, t)`` returning True makes the named layer
             fail at that step (``"local"``, ``"nmpc"``, ``"measurement"``).
     """
@@ -93,6 +94,7 @@ class RattleLoop:
         if not self.gplan.solved:
             return self._outcome("no_global_plan", None, wall0, time.perf_counter() - wall0)
         self.trace.global_plans.append(self._positions3(self.gplan.waypoints[:, :n]))
+        self.planned_end_s = self.gplan.duration_s
         self.local = LocalStep(
             s,
             self.gplanner,
@@ -129,7 +131,8 @@ class RattleLoop:
                 status, t_goal = "reached", c.simulator.time_s
                 break
             if self.progress is not None:
-                self.progress(c.simulator.time_s, "info" if gamma > 0 else "track", est)
+                phase = "hold" if self.hold_ref is not None else "info" if gamma > 0 else "track"
+                self.progress(c.simulator.time_s, self.planned_end_s, phase, est)
         return self._outcome(status, t_goal, wall0, setup_s)
 
     # ---- phases -------------------------------------------------------------------------------
@@ -159,6 +162,7 @@ class RattleLoop:
         )
         if new_plan.solved:
             self.gplan = new_plan
+            self.planned_end_s = t + new_plan.duration_s
             self.local.replace_global_planner(self.gplanner)
             self.trace.global_plans.append(self._positions3(new_plan.waypoints[:, :n]))
             self.next_local = t  # replan locally on the new global plan now
@@ -378,7 +382,7 @@ def run_loop(
         scenario: The scenario.
         seed: Seed of the simulator noise and of the global planner.
         nominal: ``True`` runs with gamma = 0 everywhere (the comparison baseline).
-        progress: Called every control step with (time, phase, estimate).
+        progress: Called every control step with (time, planned end, phase, estimate).
         inject: Test hook making a layer fail (see :class:`RattleLoop`).
 
     Returns:

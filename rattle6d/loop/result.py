@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rattle6d.files import write_json_atomic
+from rattle6d.files import write_folder_atomic, write_json_atomic
 from rattle6d.loop.trace import LoopOutcome
 from rattle6d.scenario import Scenario
 
@@ -82,22 +82,23 @@ class RunResult:
     def write(self, out_dir: Path | str, figures: bool = True) -> Path:
         """Write summary.json, log.npz, estimates.png, trajectory.png and scene.html.
 
-        Each file is written atomically; the summary last, so a directory with a
-        ``summary.json`` always holds a complete run.
+        The folder is replaced as a whole (:func:`rattle6d.files.write_folder_atomic`):
+        after any interruption it holds either the earlier run or this one, complete.
         """
         from rattle6d.viz import build_scene_html, plot_estimates, plot_trajectory
 
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
         log = self.run_log()
-        log.save_npz(out / "log.npz")
-        if figures:
-            robot = self.outcome.robot
-            plot_estimates(log, out / "estimates.png")
-            plot_trajectory(log, self.scenario, robot, out / "trajectory.png")
-            build_scene_html(log, self.scenario, robot, out / "scene.html")
-        write_json_atomic(out / "summary.json", self.summary)
-        return out
+
+        def fill(folder: Path) -> None:
+            log.save_npz(folder / "log.npz")
+            if figures:
+                robot = self.outcome.robot
+                plot_estimates(log, folder / "estimates.png")
+                plot_trajectory(log, self.scenario, robot, folder / "trajectory.png")
+                build_scene_html(log, self.scenario, robot, folder / "scene.html")
+            write_json_atomic(folder / "summary.json", self.summary)
+
+        return write_folder_atomic(out_dir, fill)
 
 
 def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool) -> dict:
@@ -117,6 +118,7 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
     return {
         "scenario": scenario.name,
         "scenario_file": str(Path(scenario.source).resolve()) if scenario.source else None,
+        "overrides": list(scenario.overrides),
         "seed": seed,
         "status": outcome.status,
         "reached_goal": outcome.status == "reached",

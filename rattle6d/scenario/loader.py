@@ -62,7 +62,8 @@ def load_scenario(path: Path | str, overrides: Iterable[str] = ()) -> Scenario:
         raise ScenarioError(f"{path}: cannot read scenario file ({err})") from None
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(f"{path}: not valid TOML ({err})") from None
-    return parse_scenario(apply_overrides(data, overrides), path)
+    scenario = parse_scenario(apply_overrides(data, overrides), path)
+    return replace(scenario, overrides=tuple(overrides))
 
 
 def parse_scenario(data: dict[str, Any], source: Path | str) -> Scenario:

@@ -53,6 +53,7 @@ class Scenario:
         run: Loop settings.
         description: Free text.
         source: File it was read from (``None`` if built in code).
+        overrides: ``section.key=value`` edits applied to the file when it was read.
     """
 
     name: str
@@ -70,6 +71,7 @@ class Scenario:
     run: RunSettings = field(default_factory=RunSettings)
     description: str = ""
     source: Path | None = None
+    overrides: tuple[str, ...] = ()
 
     @property
     def translational_dim(self) -> int:
