@@ -69,8 +69,8 @@ def compare_command(args: argparse.Namespace) -> int:
             summaries[futures[future]] = future.result()
             done.update()
         done.close()
-    info = [s for s, j in zip(summaries, jobs, strict=True) if not j[2]]
-    nominal = [s for s, j in zip(summaries, jobs, strict=True) if j[2]]
+    info = [s for s, j in zip(summaries, jobs, strict=True) if not j[3]]
+    nominal = [s for s, j in zip(summaries, jobs, strict=True) if j[3]]
     table = comparison_table(info, nominal)
     write_json_atomic(
         out / "compare.json",

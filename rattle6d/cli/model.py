@@ -7,13 +7,15 @@ import json
 
 import numpy as np
 
+from rattle6d.cli.args import add_set_option
+
 
 def model_command(args: argparse.Namespace) -> int:
     """Print the composite body of a scenario's robot (``--json``: one JSON object)."""
     from rattle6d.model.robot import load_robot
     from rattle6d.scenario import load_scenario
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario, args.set)
     robot = load_robot(scenario.robot)
     body = robot.parameters
     if args.json:
@@ -60,4 +62,5 @@ def add_model_parser(sub) -> None:
     p = sub.add_parser("model", help="print the composite body's inertial parameters")
     p.add_argument("scenario", help="scenario TOML file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_set_option(p)
     p.set_defaults(func=model_command)

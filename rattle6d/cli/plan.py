@@ -11,7 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-from rattle6d.cli.args import positive_float, positive_seed
+from rattle6d.cli.args import add_set_option, positive_float, positive_seed
 from rattle6d.exceptions import Rattle6dError
 from rattle6d.planning.global_plan import GlobalPlan, PlanStatus
 
@@ -50,6 +50,7 @@ def add_plan_parser(subparsers) -> argparse.ArgumentParser:
         help="write the full plan (edges and waypoints) as JSON",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_set_option(p)
     p.set_defaults(func=plan_command)
     return p
 
@@ -86,7 +87,7 @@ def plan_command(args: argparse.Namespace) -> int:
     from rattle6d.scenario import load_scenario
 
     try:
-        scenario = load_scenario(args.scenario)
+        scenario = load_scenario(args.scenario, args.set)
         plan = plan_scenario(
             scenario, seed=args.seed, planner=args.planner, time_limit_s=args.time_limit
         )

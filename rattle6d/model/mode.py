@@ -110,6 +110,9 @@ class ModeSpec:
     def __repr__(self) -> str:
         return f"ModeSpec({self.name!r})"
 
+    def __str__(self) -> str:
+        return self.name
+
     def __reduce__(self):
         # the two specs are singletons: unpickling (worker processes) must give them back
         return mode_spec, (self.name,)

@@ -170,6 +170,47 @@ def _obstacle_events(t: Table, key: str, ctx: ScenarioContext) -> tuple[Obstacle
     return tuple(sorted(events, key=lambda ev: ev.time_s))
 
 
+def _check_robot_at_endpoints(s: Scenario, source: Path) -> None:
+    """The robot's volume (with the planner's margin) is free at start and goal.
+
+    Loads the robot (so a bad URDF or a non-physical initial guess is refused
+    here too) and asks the global planner's own state check.
+    """
+    from rattle6d.dynamics.state import rotation_from_quat_xyzw
+    from rattle6d.exceptions import ParameterError, URDFError
+    from rattle6d.model.robot import load_robot
+    from rattle6d.planning.kinorrt import KinoPlanner
+
+    try:
+        robot = load_robot(s.robot)
+    except URDFError as err:
+        raise ScenarioError(f"{source}: robot: {err}") from None
+    try:
+        mass = s.estimator.initial_body(robot.robot_parameters).mass_kg
+    except ParameterError as err:
+        raise ScenarioError(
+            f"{source}: estimator.initial_guess is not a physical body: {err}"
+        ) from None
+    planner = KinoPlanner(
+        s.world,
+        robot.collision_parts,
+        s.mode,
+        s.limits,
+        s.global_planner,
+        mass,
+        rotation_from_quat_xyzw(s.start.attitude_quat_xyzw),
+        z_plane_m=s.start.position_m[2],
+    )
+    for key, p, v in (
+        ("start.position_m", s.start.position_m, s.start.velocity_mps),
+        ("goal.position_m", s.goal.position_m, (0.0, 0.0, 0.0)),
+    ):
+        why = planner.state_error(p, v)
+        if why is not None:
+            shown = [round(x, 6) for x in p[: s.mode.n_lin]]
+            raise ScenarioError(f"{source}: {key} {shown}: {why}")
+
+
 READERS = {
     (GlobalPlannerSettings, "bounds_min_m"): _bounds,
     (GlobalPlannerSettings, "bounds_max_m"): _bounds,
@@ -236,6 +277,7 @@ def check_scenario(s: Scenario, source: Path) -> None:
             f"{source}: start.angular_velocity_body_radps must have a norm <= "
             f"limits.angular_rate_radps = {lim.angular_rate_radps:g}, got {rate:g}"
         )
+    _check_robot_at_endpoints(s, source)
     steps = s.simulator.rate_hz / s.controller.rate_hz
     if not (steps >= 1 and abs(steps - round(steps)) < 1e-9):
         raise ScenarioError(

@@ -85,7 +85,8 @@ def test_refused_start_exits_2(tmp_path, capsys):
     path = tmp_path / "overhang.toml"
     path.write_text(text)
     assert run(["plan", str(path), "--json"]) == 2
-    assert json.loads(capsys.readouterr().out)["status"] == "invalid_start"
+    err = capsys.readouterr().err
+    assert "start.position_m [0.0, -0.75]: the robot volume" in err and "is not free" in err
 
 
 def test_unsolved_exits_1(tmp_path, capsys):
