@@ -5,13 +5,13 @@ from __future__ import annotations
 import argparse
 import json
 
-import numpy as np
-
 from rattle6d.cli.args import add_set_option
 
 
 def model_command(args: argparse.Namespace) -> int:
     """Print the composite body of a scenario's robot (``--json``: one JSON object)."""
+    import numpy as np
+
     from rattle6d.model.robot import load_robot
     from rattle6d.scenario import load_scenario
 

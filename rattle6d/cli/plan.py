@@ -13,9 +13,8 @@ from pathlib import Path
 
 from rattle6d.cli.args import add_set_option, positive_float, positive_seed
 from rattle6d.exceptions import Rattle6dError
-from rattle6d.planning.global_plan import GlobalPlan, PlanStatus
 
-_BAD_INPUT = (PlanStatus.INVALID_START, PlanStatus.INVALID_GOAL)
+_BAD_INPUT = ("invalid_start", "invalid_goal")
 
 
 def add_plan_parser(subparsers) -> argparse.ArgumentParser:
@@ -55,7 +54,7 @@ def add_plan_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def plan_summary(plan: GlobalPlan) -> dict:
+def plan_summary(plan) -> dict:
     """JSON-ready summary: solved, timings, duration, length, clearance, waypoints."""
     d = plan.to_dict()
     keys = (

@@ -7,7 +7,6 @@ from pathlib import Path
 
 from rattle6d.cli.args import add_set_option, nonnegative_int
 from rattle6d.cli.interrupt import Interrupts
-from rattle6d.cli.progress import RunProgress
 
 
 def add_run_parser(sub) -> None:
@@ -32,6 +31,8 @@ def run_command(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, args.set)
     out = output_folder(args.out or default_out_dir(scenario, args.seed, args.nominal))
     with Interrupts() as interrupts:
+        from rattle6d.cli.progress import RunProgress
+
         bar = None if args.quiet else RunProgress(check=interrupts.check)
         if bar is not None:
             bar.setup(f"{scenario.name}: models, solvers, first global plan")

@@ -29,9 +29,10 @@ def load_document(path: Path, fragment: bool = False) -> yourdfpy.URDF:
     if not path.is_file():
         raise URDFError(f"{path}: URDF file not found")
     try:
-        ElementTree.parse(path)
+        tree = ElementTree.parse(path)
     except ElementTree.ParseError as err:
         raise URDFError(f"{path}: malformed XML ({err})") from None
+    check_numbers(path, tree.getroot())
     try:
         doc = yourdfpy.URDF.load(str(path), build_scene_graph=not fragment, load_meshes=False)
     except Exception as err:  # yourdfpy raises assorted types on bad content
@@ -47,6 +48,48 @@ def load_document(path: Path, fragment: bool = False) -> yourdfpy.URDF:
                 )
         check_link_inertial(path, link)
     return doc
+
+
+#: Numeric attributes of URDF elements, and whether they must be > 0.
+_NUMERIC = {
+    "xyz": False,
+    "rpy": False,
+    "size": True,
+    "radius": True,
+    "length": True,
+    "value": True,
+    "ixx": False,
+    "ixy": False,
+    "ixz": False,
+    "iyy": False,
+    "iyz": False,
+    "izz": False,
+    "lower": False,
+    "upper": False,
+    "effort": False,
+    "velocity": False,
+}
+
+
+def check_numbers(path: Path, root: ElementTree.Element) -> None:
+    """Every numeric attribute is a finite number (sizes and masses > 0).
+
+    Raises:
+        URDFError: Naming the element, the attribute and its value.
+    """
+    for element in root.iter():
+        for key, text in element.attrib.items():
+            if key not in _NUMERIC:
+                continue
+            try:
+                values = [float(v) for v in text.split()]
+            except ValueError:
+                values = []
+            where = f'{path}: <{element.tag} {key}="{text}">'
+            if not values or not all(np.isfinite(values)):
+                raise URDFError(f"{where} must hold finite numbers")
+            if _NUMERIC[key] and not all(v > 0 for v in values):
+                raise URDFError(f"{where} must be > 0")
 
 
 def check_link_inertial(path: Path, link: yourdfpy.Link) -> None:

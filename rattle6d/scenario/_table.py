@@ -109,7 +109,7 @@ class Table:
         le: float | None = None,
         lt: float | None = None,
     ) -> float:
-        """A finite real number within the given bounds (``inf`` allowed only if unbounded)."""
+        """A finite real number within the given bounds."""
         value = self._required(name, default)
         return check_number(
             value, lambda what: self.error(name, what, value), gt=gt, ge=ge, le=le, lt=lt
@@ -185,6 +185,6 @@ def check_number(
         raise fail(f"must be < {lt:g}")
     if le is not None and not value <= le:
         raise fail(f"must be <= {le:g}")
-    if math.isinf(value) and ((gt is None and ge is None) or le is not None or lt is not None):
+    if math.isinf(value):
         raise fail("must be finite")
     return value

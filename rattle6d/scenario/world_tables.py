@@ -30,6 +30,10 @@ from rattle6d.world.zones import load_zone_file
 
 #: Vertical half extent given to 2-D (granite) zones and obstacles [m].
 GRANITE_HALF_HEIGHT_M = 1.0
+#: Largest side of a random-clutter region [m] and largest clutter length (obstacle
+#: radius, robot radius, clearances) [m]: bounds on the work of the generator.
+MAX_CLUTTER_SIDE_M = 10.0
+MAX_CLUTTER_LENGTH_M = 1.0
 
 
 @dataclass
@@ -243,7 +247,17 @@ def _random(t: Table, mode: ModeSpec) -> RandomObstacles:
     region_max = _point(t, "region_max_m", mode, planar_zero=False)
     if not all(b > a for a, b in zip(region_min[:2], region_max[:2], strict=True)):
         raise t.error("region_max_m", "must be above region_min_m in x and y")
+    if not all(
+        b - a <= MAX_CLUTTER_SIDE_M for a, b in zip(region_min[:2], region_max[:2], strict=True)
+    ):
+        raise t.error(
+            "region_max_m",
+            f"must be within {MAX_CLUTTER_SIDE_M:g} m of region_min_m in x and y "
+            "(the density is measured on a 2 cm grid)",
+        )
     rr = t.vector("radius_range_m", list(d.radius_range_m), lengths=(2,), gt=0.0)
+    if rr[1] > MAX_CLUTTER_LENGTH_M:
+        raise t.error("radius_range_m", f"must be <= {MAX_CLUTTER_LENGTH_M:g} m", list(rr))
     if rr[1] < rr[0]:
         raise t.error("radius_range_m", "must be [min, max] with min <= max", list(rr))
     shapes = t.raw("shapes", list(d.shapes))
@@ -254,16 +268,22 @@ def _random(t: Table, mode: ModeSpec) -> RandomObstacles:
     ):
         raise t.error("shapes", "must be a non-empty list of cylinder, box", shapes)
     spec = RandomObstacles(
-        seed=t.integer("seed", 0, ge=0),
+        seed=t.integer("seed", 0, ge=0, le=2**31 - 1),
         density=t.number("density", d.density, gt=0.0, le=0.9),
         region_min_m=region_min,
         region_max_m=region_max,
         radius_range_m=rr,  # type: ignore[arg-type]
         shapes=tuple(shapes),
-        robot_radius_m=t.number("robot_radius_m", d.robot_radius_m, ge=0.0),
-        endpoint_clearance_m=t.number("endpoint_clearance_m", d.endpoint_clearance_m, ge=0.0),
-        path_clearance_m=t.number("path_clearance_m", d.path_clearance_m, ge=0.0),
-        max_obstacles=t.integer("max_obstacles", d.max_obstacles, ge=1),
+        robot_radius_m=t.number(
+            "robot_radius_m", d.robot_radius_m, ge=0.0, le=MAX_CLUTTER_LENGTH_M
+        ),
+        endpoint_clearance_m=t.number(
+            "endpoint_clearance_m", d.endpoint_clearance_m, ge=0.0, le=MAX_CLUTTER_LENGTH_M
+        ),
+        path_clearance_m=t.number(
+            "path_clearance_m", d.path_clearance_m, ge=0.0, le=MAX_CLUTTER_LENGTH_M
+        ),
+        max_obstacles=t.integer("max_obstacles", d.max_obstacles, ge=1, le=1000),
     )
     t.finish()
     return spec

@@ -54,8 +54,8 @@ def test_unknown_parent_link(tmp_path):
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"mass": 0.0}, r"link 'box' <inertial>: mass must be > 0 kg, got 0"),
-        ({"mass": -2.0}, r"link 'box' <inertial>: mass must be > 0 kg, got -2"),
+        ({"mass": 0.0}, r'<mass value="0.0"> must be > 0'),
+        ({"mass": -2.0}, r'<mass value="-2.0"> must be > 0'),
         ({"izz": -0.1}, r"link 'box' <inertial>: inertia about the CoM must be positive definite"),
         ({"ixx": 0.01, "iyy": 0.01, "izz": 0.5}, r"link 'box' <inertial>: .*triangle inequality"),
     ],
