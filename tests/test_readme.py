@@ -44,3 +44,19 @@ def test_readme_paper_table_matches_the_stored_comparison():
     data = __import__("json").loads(RESULT.read_text())
     assert readme_block((ROOT / "README.md").read_text()) == render(data)
     assert len(data["info_aware"]) == len(data["nominal"]) == len(data["seeds"]) >= 10
+
+
+def test_readme_python_api_runs_as_written(tmp_path, monkeypatch):
+    """The Python snippet, on the short scenario, writes the files `rattle6d run` writes."""
+    text = (ROOT / "README.md").read_text()
+    code = re.search(r"## Python API.*?```python\n(.*?)```", text, re.S).group(1)
+    assert '"granite_payload"' in code and '"runs/demo"' in code
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(code.replace('"granite_payload"', '"granite_short"'), namespace)
+    result = namespace["result"]
+    assert result.status == "reached"
+    assert namespace["scenario"].local_planner.gamma.gamma0 == 5
+    for name in ("summary.json", "log.npz"):
+        assert (tmp_path / "runs" / "demo" / name).stat().st_size > 0
+    assert abs(namespace["robot"].parameters.as_dict()["m"] - 31.368) < 1e-9
