@@ -57,3 +57,8 @@ def add_set_option(parser: argparse.ArgumentParser) -> None:
         metavar="SECTION.KEY=VALUE",
         help="override a scenario setting (repeatable), e.g. --set local_planner.gamma.gamma0=5",
     )
+
+
+def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
+    """The positional scenario: a shipped name or a TOML file."""
+    parser.add_argument("scenario", help="shipped scenario name (see 'rattle6d scenarios') or file")

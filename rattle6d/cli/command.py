@@ -45,10 +45,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
         command = args.command
+        from rattle6d.cli.interrupt import Interrupts
         from rattle6d.exceptions import Rattle6dError
 
         try:
-            return int(args.func(args))
+            with Interrupts():  # a Ctrl-C a solver swallows still ends the command
+                return int(args.func(args))
         except Rattle6dError as err:
             print(f"rattle6d {command}: error: {err}", file=sys.stderr)
             return 2

@@ -2,7 +2,8 @@
 
 Until :func:`rattle6d.cli.main` takes over (it turns SIGINT back into
 ``KeyboardInterrupt`` and handles it), a SIGINT ends the process quietly with
-exit code 130, even during the first imports.
+exit code 130, even during the first imports; once a command has ended, a late
+SIGINT cannot turn its exit code into death by signal.
 """
 
 import signal
@@ -19,4 +20,14 @@ def run() -> None:
     from rattle6d.cli.command import main
 
     signal.signal(signal.SIGINT, signal.default_int_handler)
-    sys.exit(main())
+    try:
+        code = main()
+    except KeyboardInterrupt:  # a second Ctrl-C, or one a solver re-raised, after the first
+        code = 130
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the exit code stays what it says
+    # CPython (3.11, 3.12) remembers a KeyboardInterrupt that ended code run by
+    # exec() of a string (dataclass and namedtuple creation during a lazy import),
+    # even when it was caught, and under ``python -m`` then ends the process by
+    # SIGINT instead of with its exit code; the next string exec clears that record.
+    exec("None", {})
+    sys.exit(code)

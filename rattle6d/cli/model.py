@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from rattle6d.cli.args import add_set_option
+from rattle6d.cli.args import add_scenario_argument, add_set_option
 
 
 def model_command(args: argparse.Namespace) -> int:
@@ -60,7 +60,7 @@ def model_summary(robot) -> dict:
 def add_model_parser(sub) -> None:
     """Register ``model``."""
     p = sub.add_parser("model", help="print the composite body's inertial parameters")
-    p.add_argument("scenario", help="scenario TOML file")
+    add_scenario_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_set_option(p)
     p.set_defaults(func=model_command)

@@ -11,7 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-from rattle6d.cli.args import add_set_option, positive_float, positive_seed
+from rattle6d.cli.args import add_scenario_argument, add_set_option, positive_float, positive_seed
 from rattle6d.exceptions import Rattle6dError
 
 _BAD_INPUT = ("invalid_start", "invalid_goal")
@@ -24,7 +24,7 @@ def add_plan_parser(subparsers) -> argparse.ArgumentParser:
         help="global kinodynamic plan of a scenario",
         description="Plan a scenario's global path (OMPL control planner) and print a summary.",
     )
-    p.add_argument("scenario", help="scenario TOML file")
+    add_scenario_argument(p)
     p.add_argument(
         "--seed", type=positive_seed, default=None, help="OMPL seed (default: global_planner.seed)"
     )

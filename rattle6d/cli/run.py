@@ -5,14 +5,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from rattle6d.cli.args import add_set_option, nonnegative_int
+from rattle6d.cli.args import add_scenario_argument, add_set_option, nonnegative_int
 from rattle6d.cli.interrupt import Interrupts
 
 
 def add_run_parser(sub) -> None:
     """Register ``run``."""
     p = sub.add_parser("run", help="run RATTLE end to end on a scenario")
-    p.add_argument("scenario", help="shipped scenario name (see 'rattle6d scenarios') or file")
+    add_scenario_argument(p)
     p.add_argument("--seed", type=nonnegative_int, default=0)
     p.add_argument("--nominal", action="store_true", help="gamma = 0 everywhere (baseline)")
     p.add_argument("--out", type=Path, default=None, help="output folder (runs/<name>-<seed>)")

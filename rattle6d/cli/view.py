@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from rattle6d.cli.interrupt import Interrupts
 from rattle6d.exceptions import ScenarioError
 
 
@@ -60,5 +61,6 @@ def view_command(args: argparse.Namespace) -> int:
     scenario = run_scenario(args.run_dir) if args.scenario is None else load_scenario(args.scenario)
     server = serve_replay(args.run_dir, scenario, load_robot(scenario.robot), host=args.host)
     print("Ctrl-C to stop")
-    serve_forever(server)
+    serve_forever(server)  # until Ctrl-C, the normal way to stop serving
+    Interrupts.handled()
     return 0

@@ -49,3 +49,40 @@ def test_ctrl_c_anywhere_exits_130_and_leaves_an_earlier_run_intact(tmp_path, de
     assert json.loads((out / "summary.json").read_text()) == earlier  # left intact
     assert (out / "log.npz").read_bytes() == b"earlier log"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no temporary left
+
+
+def test_a_signal_swallowed_before_an_inner_block_is_still_seen():
+    """What CasADi does (the interrupt caught inside a call) before the run's own block."""
+    import os
+
+    from rattle6d.cli.interrupt import Interrupts
+
+    with pytest.raises(KeyboardInterrupt):
+        with Interrupts():
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(1.0)  # the handler runs here
+            except KeyboardInterrupt:
+                pass  # swallowed, as a solver does
+            with Interrupts() as inner, pytest.raises(KeyboardInterrupt):
+                inner.check()  # the inner block's check sees it
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_exit_code_survives_cpythons_record_of_a_caught_interrupt(tmp_path):
+    """Under ``python -m``, an interrupt caught after a string exec() must not end in SIGINT."""
+    (tmp_path / "interrupt_probe.py").write_text(
+        "import rattle6d.cli.command as command\n"
+        "import rattle6d.cli.entry as entry\n"
+        "def interrupted_main():\n"
+        "    try:\n"
+        "        exec('raise KeyboardInterrupt', {})\n"
+        "    except KeyboardInterrupt:\n"
+        "        return 130\n"
+        "command.main = interrupted_main\n"
+        "entry.run()\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-m", "interrupt_probe"], cwd=tmp_path, capture_output=True, text=True
+    )
+    assert proc.returncode == 130, (proc.returncode, proc.stderr)
