@@ -5,6 +5,7 @@ import sys
 
 
 def _stop(signum, frame):
+    sys.stderr.write("rattle6d: interrupted\n")
     raise SystemExit(130)
 
 

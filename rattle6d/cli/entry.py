@@ -1,7 +1,7 @@
 """The console script: Ctrl-C from the very first instant ends with exit code 130.
 
 Until :func:`rattle6d.cli.main` takes over (it turns SIGINT back into
-``KeyboardInterrupt`` and handles it), a SIGINT ends the process quietly with
+``KeyboardInterrupt`` and handles it), a SIGINT ends the process with one line and
 exit code 130, even during the first imports; once a command has ended, a late
 SIGINT cannot turn its exit code into death by signal.
 """
@@ -11,6 +11,7 @@ import sys
 
 
 def _stop(signum, frame):
+    sys.stderr.write("rattle6d: interrupted\n")
     raise SystemExit(130)
 
 
