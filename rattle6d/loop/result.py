@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from rattle6d.files import write_folder_atomic, write_json_atomic
+from rattle6d.loop.precision import precision_targets, time_to_precision
 from rattle6d.loop.trace import LoopOutcome
 from rattle6d.scenario import Scenario
 
@@ -115,6 +116,12 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
     dt = 1.0 / scenario.controller.rate_hz
     fuel = float(np.sum(np.linalg.norm(u[:, :nlin], axis=1)) * dt) if len(u) else 0.0
     nees = est_nees(outcome)
+    targets = precision_targets(theta_true, scenario.run.precision_fraction) if theta_true else {}
+    reached = (
+        time_to_precision(np.asarray(tr.t_s, dtype=float), np.asarray(tr.theta_std), names, targets)
+        if targets
+        else {}
+    )
     return {
         "scenario": scenario.name,
         "scenario_file": str(Path(scenario.source).resolve()) if scenario.source else None,
@@ -131,6 +138,12 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
         "theta_std": {n: v[1] for n, v in values.items()},
         "nees": nees,
         "crlb_efficiency": outcome.crlb_efficiency,
+        "precision_target_std": targets,
+        "time_to_precision_s": reached,
+        # every parameter at its target (None while any is not)
+        "time_to_precision_all_s": (
+            max(reached.values()) if reached and None not in reached.values() else None
+        ),
         "min_clearance_m": float(np.min(tr.clearance_m)) if tr.clearance_m else None,
         "wall_time_s": outcome.wall_time_s,
         "setup_s": outcome.setup_s,

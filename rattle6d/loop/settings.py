@@ -43,6 +43,9 @@ class RunSettings(Settings):
             no new local plans, the state is propagated from the last measurement with
             the applied commands, and the controller brings the robot to rest; the
             loop resumes (with a new local plan) when measurements return.
+        precision_fraction: Target standard deviation of each parameter, as a
+            fraction of its scale (mass; radius of gyration for the CoM; mean
+            principal inertia for the inertia), for the summary's time to precision.
         obstacle_events: Obstacles scripted to appear.
     """
 
@@ -52,6 +55,7 @@ class RunSettings(Settings):
     goal_speed_tolerance_mps: float = setting(0.02, gt=0.0, le=10.0)
     clearance_check_period_s: float = setting(0.5, gt=0.0, le=60.0)
     stale_measurement_s: float = setting(0.5, gt=0.0, le=60.0)
+    precision_fraction: float = setting(0.01, gt=0.0, le=1.0)
     obstacle_events: tuple[ObstacleEvent, ...] = setting(())
 
     def check(self) -> None:

@@ -56,6 +56,21 @@ def test_estimates_improve_on_the_prior(short_run, short_scenario):
     assert s["nees"] is not None and s["nees"] < 20
 
 
+def test_time_to_precision_is_read_off_the_logged_std(short_run):
+    result, _ = short_run
+    s, log = result.summary, result.run_log()
+    for j, name in enumerate(log.param_names):
+        target, t_hit = s["precision_target_std"][name], s["time_to_precision_s"][name]
+        if t_hit is None:
+            assert log.theta_std[-1, j] > target, name
+            continue
+        after = log.t_s >= t_hit - 1e-12
+        assert np.all(log.theta_std[after, j] <= target), name
+        assert log.theta_std[~after, j][-1] > target or t_hit == log.t_s[0], name
+    times = list(s["time_to_precision_s"].values())
+    assert s["time_to_precision_all_s"] == (None if None in times else max(times))
+
+
 def test_every_output_file_exists_and_parses(short_run):
     result, out = short_run
     summary = json.loads((out / "summary.json").read_text())
