@@ -24,12 +24,15 @@ import numpy as np
 
 from rattle6d.control.result import ControlStatus
 from rattle6d.dynamics.state import position3, rotation_world_body, velocity_world
-from rattle6d.estimation.crlb import efficiency, posterior_crlb
 from rattle6d.estimation.ekf import Estimate
+from rattle6d.exceptions import ScenarioError
 from rattle6d.loop.components import Components, build_components, build_local_planner
+from rattle6d.loop.consistency import crlb_efficiency, final_nees
+from rattle6d.loop.excitation import ExcitationReference
 from rattle6d.loop.local_step import LocalStep
 from rattle6d.loop.reference import tracking_reference
 from rattle6d.loop.trace import LoopCounters, LoopOutcome, LoopTrace
+from rattle6d.planning.local_plan_check import local_plan_is_free
 from rattle6d.scenario.scenario import Scenario
 
 Progress = Callable[[float, float, str, Estimate], None]
@@ -102,6 +105,8 @@ class RattleLoop:
             lambda gp: build_local_planner(s, c.robot, gp),
             nominal=self.nominal,
         )
+        if s.run.excitation.duration_s > 0:
+            self._excite_first(x0)
         setup_s = time.perf_counter() - wall0  # models, solvers and the first global plan
         status, t_goal = "timeout", None
         k = 0
@@ -131,7 +136,7 @@ class RattleLoop:
                 status, t_goal = "reached", c.simulator.time_s
                 break
             if self.progress is not None:
-                phase = "hold" if self.hold_ref is not None else "info" if gamma > 0 else "track"
+                phase = self._phase(c.simulator.time_s, gamma)
                 self.progress(c.simulator.time_s, self.planned_end_s, phase, est)
         return self._outcome(status, t_goal, wall0, setup_s)
 
@@ -189,6 +194,31 @@ class RattleLoop:
         self.trace.local_plans.append(self._positions3(result.states[:, : self.mode.n_lin]))
         self.trace.local_plan_t0_s.append(t)
         self.next_local = t + self.scenario.local_planner.replan_period_s
+
+    def _phase(self, t: float, gamma: float) -> str:
+        if self.hold_ref is not None:
+            return "hold"
+        if t < self.scenario.run.excitation.duration_s:
+            return "excite"
+        return "info" if gamma > 0 else "track"
+
+    def _excite_first(self, x0: np.ndarray) -> None:
+        """The identification manoeuvre as the first plan; the transfer starts at its end."""
+        c, s = self.c, self.scenario
+        ref = ExcitationReference(s.run.excitation, self.mode, s.limits, x0, self.theta_used)
+        bound = s.limits.wrench_bound(self.mode)
+        states, inputs = ref.plan(c.dynamics, self.theta_used, s.local_planner.dt_s, bound)
+        if not local_plan_is_free(self.gplanner, states):
+            raise ScenarioError(
+                "run.excitation: the manoeuvre around the start leaves free space "
+                f"(peak offsets {np.round(ref.amplitude, 3).tolist()} m / rad); "
+                "lower max_offset_m or max_angle_rad"
+            )
+        self.plan_t0, self.plan_states, self.plan_inputs = 0.0, states, inputs
+        self.trace.local_plans.append(self._positions3(states[:, : self.mode.n_lin]))
+        self.trace.local_plan_t0_s.append(0.0)
+        self.next_local = ref.duration_s
+        self.planned_end_s += ref.duration_s
 
     def _check_staleness(self, t: float) -> None:
         """Enter the hold when localization is stale, leave it when it is back."""
@@ -314,42 +344,13 @@ class RattleLoop:
         p = np.asarray(p, dtype=float)
         return p.copy() if p.shape[1] == 3 else np.column_stack([p, np.zeros(len(p))])
 
-    def _crlb_efficiency(self) -> float:
-        """tr(P_final) / tr(posterior CRLB) along the executed trajectory (nan if unavailable).
-
-        The bound runs the filter's Riccati recursion on the measured twists and the
-        commands (Tichavsky's posterior CRLB, :func:`rattle6d.estimation.crlb.posterior_crlb`),
-        so 1 means the filter extracts all the information its noise model allows.
-        """
-        ekf, truth, tr = self.c.estimator, self.c.simulator, self.trace
-        if len(tr.sensor_t_s) < 2 or truth.events:
-            return float("nan")  # no data, or the truth changed: no single bound applies
-        try:
-            t = np.asarray(tr.sensor_t_s)
-            bound = posterior_crlb(
-                ekf.mode,
-                self.prior,
-                ekf.settings,
-                ekf.noise,
-                np.asarray(tr.sensor_twist),
-                np.asarray(tr.sensor_u)[1:],
-                np.diff(t),
-                truth.parameters,
-            )
-            return efficiency(ekf.estimate().covariance, bound, tuple(ekf.names)).total
-        except Exception:
-            return float("nan")
-
     def _outcome(self, status, t_goal, wall0: float, setup_s: float) -> LoopOutcome:
         c = self.c
         loop_s = time.perf_counter() - wall0 - setup_s
         eff = nees = float("nan")
         if status != "no_global_plan":
-            eff = self._crlb_efficiency()
-            try:
-                nees = float(c.estimator.nees(c.simulator.parameters))
-            except Exception:
-                nees = float("nan")
+            eff = crlb_efficiency(c.estimator, c.simulator, self.trace, self.prior)
+            nees = final_nees(c.estimator, c.simulator)
         return LoopOutcome(
             status,
             t_goal,

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rattle6d.exceptions import SettingsError
+from rattle6d.loop.excitation import ExcitationSettings
 from rattle6d.settings import Settings, setting
 from rattle6d.world.geometry import Obstacle
 
@@ -46,6 +47,8 @@ class RunSettings(Settings):
         precision_fraction: Target standard deviation of each parameter, as a
             fraction of its scale (mass; radius of gyration for the CoM; mean
             principal inertia for the inertia), for the summary's time to precision.
+        excitation: An identification manoeuvre around the start before the
+            transfer (off by default; the classical alternative to RATTLE).
         obstacle_events: Obstacles scripted to appear.
     """
 
@@ -56,6 +59,7 @@ class RunSettings(Settings):
     clearance_check_period_s: float = setting(0.5, gt=0.0, le=60.0)
     stale_measurement_s: float = setting(0.5, gt=0.0, le=60.0)
     precision_fraction: float = setting(0.01, gt=0.0, le=1.0)
+    excitation: ExcitationSettings = setting(factory=ExcitationSettings)
     obstacle_events: tuple[ObstacleEvent, ...] = setting(())
 
     def check(self) -> None:

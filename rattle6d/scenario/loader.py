@@ -90,7 +90,8 @@ def parse_scenario(data: dict[str, Any], source: Path | str) -> Scenario:
     for key, cls in SECTIONS.items():
         table = top.table(key)
         base = cls()
-        if cls is Limits and table.data.get("flight_mode") in FLIGHT_MODES:
+        flight_mode = table.data.get("flight_mode")
+        if cls is Limits and isinstance(flight_mode, str) and flight_mode in FLIGHT_MODES:
             base = Limits.for_flight_mode(table.data["flight_mode"])  # its speeds by default
         sections[key] = parse_settings(cls, table, base, ctx)
     scenario = Scenario(

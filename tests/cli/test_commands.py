@@ -105,6 +105,7 @@ def test_run_folder_is_replaced_as_a_whole_or_left_intact(tmp_path):
         (["run", "nosuch"], "no shipped scenario of that name"),
         (["run", "granite_short", "--seed", "18446744073709551616"], "--seed: must be an integer"),
         (["run", "granite_short", "--set", "limits.velocity_mps=inf"], "must be finite"),
+        (["run", "granite_short", "--set", "limits.flight_mode=[]"], "must be a string"),
         (
             ["run", "granite_short", "--set", "simulator.rate_hz=1e9"],
             "simulator.rate_hz must be <= 10000",
