@@ -10,6 +10,7 @@ import numpy as np
 
 from rattle6d.dynamics.state import quat_xyzw_from_rotation, rotation_from_quat_xyzw
 from rattle6d.estimation.ekf import Estimate, ParameterEkf
+from rattle6d.loop.precision import body_scales
 from rattle6d.planning.gamma import GammaSchedule, build_gamma_schedule
 from rattle6d.planning.global_plan import GlobalPlan
 from rattle6d.planning.kinorrt import KinoPlanner
@@ -103,7 +104,11 @@ class LocalStep:
         if self._schedule is not None and self._schedule_horizon == horizon_s:
             return
         prior_std = np.sqrt(np.diag(self._named_covariance_prior()))[self._est_index]
-        self._schedule = build_gamma_schedule(self.settings.gamma, horizon_s, prior_std)
+        guess = self._ekf.coordinates.reference.as_dict()
+        scale = body_scales({n: guess[n] for n in self.mode.parameter_names}, self._ekf.names)
+        self._schedule = build_gamma_schedule(
+            self.settings.gamma, horizon_s, prior_std, np.array(list(scale.values()))
+        )
         self._schedule_horizon = horizon_s
 
     # ---- planning ------------------------------------------------------------------------

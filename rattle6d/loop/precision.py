@@ -17,6 +17,24 @@ _COM = ("cx", "cy", "cz")
 _PRINCIPAL = ("Ixx", "Iyy", "Izz")
 
 
+def body_scales(theta: dict[str, float], names: tuple[str, ...]) -> dict[str, float]:
+    """Scale of each named parameter of a body [SI].
+
+    Args:
+        theta: The body's parameters by name (``m`` and at least one principal moment).
+        names: Parameters to give a scale.
+
+    Returns:
+        Name -> scale: the mass, the radius of gyration (CoM), the mean principal
+        inertia (inertia entries).
+    """
+    mass = abs(theta["m"])
+    principal = [abs(theta[n]) for n in _PRINCIPAL if n in theta]
+    inertia = sum(principal) / len(principal)
+    gyration_m = math.sqrt(inertia / mass)
+    return {n: mass if n == "m" else gyration_m if n in _COM else inertia for n in names}
+
+
 def precision_targets(theta_true: dict[str, float], fraction: float) -> dict[str, float]:
     """Standard-deviation target per estimated parameter [SI].
 
@@ -28,13 +46,8 @@ def precision_targets(theta_true: dict[str, float], fraction: float) -> dict[str
     Returns:
         Name -> target standard deviation, for every name in ``theta_true``.
     """
-    mass = abs(theta_true["m"])
-    principal = [abs(theta_true[n]) for n in _PRINCIPAL if n in theta_true]
-    inertia = sum(principal) / len(principal)
-    gyration_m = math.sqrt(inertia / mass)
-    scale = {n: gyration_m if n in _COM else inertia for n in theta_true}
-    scale["m"] = mass
-    return {n: fraction * scale[n] for n in theta_true}
+    scale = body_scales(theta_true, tuple(theta_true))
+    return {n: fraction * s for n, s in scale.items()}
 
 
 def time_to_precision(

@@ -205,7 +205,7 @@ KIND_FIELDS: dict[str, tuple[str, ...]] = {
     "constant": (),
     "step": ("levels",),
     "exponential": ("time_constant_fraction", "cutoff"),
-    "covariance": ("law", "rate", "off_ratio", "target_std_fraction"),
+    "covariance": ("law", "rate", "off_ratio", "target_std_fraction", "target_scale"),
 }
 
 
@@ -231,7 +231,11 @@ class GammaSettings(Settings):
         off_ratio: ``covariance``, authors' law: sigma / sigma_target at which gamma
             turns off.
         target_std_fraction: ``covariance``: the target std of each estimated
-            parameter, as a fraction of its prior std.
+            parameter, as a fraction of its scale.
+        target_scale: ``covariance``: what the fraction applies to: ``prior_std``
+            (the prior's spread) or ``body`` (the prior guess's own scales: the mass,
+            its radius of gyration for the CoM, its mean principal inertia for
+            inertias; the summary's time to precision uses the same scales).
     """
 
     kind: GammaKind = setting("exponential", choices=GAMMA_KINDS)
@@ -243,6 +247,7 @@ class GammaSettings(Settings):
     rate: float = setting(5.0, gt=0.0, le=1000.0)
     off_ratio: float = setting(2.2, ge=1.0, le=1000.0)
     target_std_fraction: float = setting(0.1, gt=0.0, le=1.0)
+    target_scale: Literal["prior_std", "body"] = setting("prior_std", choices=("prior_std", "body"))
 
     def allowed_keys(self) -> tuple[str, ...]:
         """Keys a scenario may give for this kind of schedule (the loader refuses others)."""
@@ -250,7 +255,10 @@ class GammaSettings(Settings):
 
 
 def build_gamma_schedule(
-    settings: GammaSettings, horizon_s: float, prior_std: np.ndarray | None = None
+    settings: GammaSettings,
+    horizon_s: float,
+    prior_std: np.ndarray | None = None,
+    body_scale: np.ndarray | None = None,
 ) -> GammaSchedule:
     """The schedule a :class:`GammaSettings` describes.
 
@@ -259,9 +267,11 @@ def build_gamma_schedule(
         horizon_s: Duration of the global plan [s] (step, exponential).
         prior_std: ``covariance``: prior std of each estimated parameter (the target
             is ``target_std_fraction`` of it).
+        body_scale: ``covariance`` with ``target_scale = "body"``: the prior guess's
+            scale of each estimated parameter.
 
     Raises:
-        ParameterError: A covariance schedule without ``prior_std``.
+        ParameterError: A covariance schedule without the scale it needs.
     """
     kind = settings.kind
     if kind == "constant":
@@ -272,7 +282,9 @@ def build_gamma_schedule(
         return ExponentialGamma(
             settings.gamma0, horizon_s, settings.time_constant_fraction, settings.cutoff
         )
-    if prior_std is None:
-        raise ParameterError("gamma schedule 'covariance' needs the prior std")
-    target = tuple(settings.target_std_fraction * np.asarray(prior_std, dtype=float))
+    scale = prior_std if settings.target_scale == "prior_std" else body_scale
+    if scale is None:
+        what = "prior std" if settings.target_scale == "prior_std" else "body scale"
+        raise ParameterError(f"gamma schedule 'covariance' needs the {what}")
+    target = tuple(settings.target_std_fraction * np.asarray(scale, dtype=float))
     return CovarianceGamma(settings.gamma0, target, settings.law, settings.rate, settings.off_ratio)

@@ -52,5 +52,21 @@ def apply_overrides(document: dict[str, Any], overrides: Iterable[str]) -> dict[
             if not isinstance(child, dict):
                 raise ScenarioError(f"override {text!r}: '{part}' is not a table in the scenario")
             node = child
+        if path[-1] == "kind" and path[-2:-1] == ["gamma"] and node.get("kind") != value:
+            _drop_other_kind_keys(node, value)
         node[path[-1]] = value
     return out
+
+
+def _drop_other_kind_keys(gamma: dict[str, Any], kind: Any) -> None:
+    """A schedule kind changed from the command line: the file's keys of its old kind go.
+
+    Keys given by later overrides still count, and are checked against the new kind.
+    """
+    from rattle6d.planning.gamma import KIND_FIELDS
+
+    if kind not in KIND_FIELDS:
+        return  # the loader names the allowed kinds
+    keep = {"kind", "gamma0", *KIND_FIELDS[kind]}
+    for key in [k for k in gamma if k not in keep]:
+        del gamma[key]

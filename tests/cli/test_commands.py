@@ -50,6 +50,16 @@ def test_overrides_are_validated_like_the_file_and_recorded(run_dir):
     assert summary["sim_time_s"] <= 8.0 + 1e-9
 
 
+def test_changing_the_schedule_kind_drops_the_files_keys_of_the_old_kind():
+    s = rattle6d.load_scenario("granite_short", ['local_planner.gamma.kind="constant"'])
+    assert s.local_planner.gamma.kind == "constant" and s.local_planner.gamma.gamma0 == 20.0
+    with pytest.raises(ScenarioError, match=r"gamma\.cutoff does not apply here"):
+        rattle6d.load_scenario(
+            "granite_short",
+            ['local_planner.gamma.kind="constant"', "local_planner.gamma.cutoff=0.2"],
+        )
+
+
 def test_export_writes_the_time_series_with_units(run_dir, capsys):
     assert main(["export", str(run_dir), "--format", "csv"]) == 0
     rows = list(csv.DictReader((run_dir / "run.csv").open()))

@@ -86,3 +86,37 @@ def test_authors_covariance_law_and_scenario_adapter():
     # the target is target_std_fraction (0.1) of the prior std
     cov = build_gamma_schedule(GammaSettings(kind="covariance"), 40.0, prior_std=(0.1,))
     assert cov(0.0, np.array([0.001**2])) == 0.0
+
+
+def test_covariance_target_on_the_body_scale():
+    settings = GammaSettings(
+        kind="covariance", law="quadratic", target_std_fraction=0.01, target_scale="body"
+    )
+    g = build_gamma_schedule(settings, 40.0, prior_std=(5.0, 0.05), body_scale=(30.0, 0.2))
+    # targets 0.3 kg and 2 mm: the mass at 0.15 kg is done, the CoM at 4 mm drives
+    assert g(0.0, np.array([0.15**2, 0.004**2])) == pytest.approx(30.0 * (1 - 0.5**2))
+    assert g(0.0, np.array([0.15**2, 0.0019**2])) == 0.0
+    with pytest.raises(ParameterError, match="body scale"):
+        build_gamma_schedule(settings, 40.0, prior_std=(5.0, 0.05))
+
+
+def test_loop_turns_the_weight_off_once_the_body_targets_are_met():
+    import rattle6d
+
+    scenario = rattle6d.load_scenario(
+        "granite_short",
+        [
+            'local_planner.gamma.kind="covariance"',
+            'local_planner.gamma.law="quadratic"',
+            "local_planner.gamma.target_std_fraction=0.02",
+            'local_planner.gamma.target_scale="body"',
+            "run.precision_fraction=0.02",
+        ],
+    )
+    result = rattle6d.run(scenario, seed=0)
+    log, s = result.run_log(), result.summary
+    assert log.gamma[0] > 0
+    # targets from the prior guess (run time) vs from the truth (summary): within 30 %
+    t_all = s["time_to_precision_all_s"]
+    assert t_all is not None
+    assert np.all(log.gamma[log.t_s >= t_all * 1.3 + 1.0] == 0.0)
