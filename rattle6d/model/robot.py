@@ -93,7 +93,11 @@ class Robot:
         own = [f for i, f in enumerate(fragments) if i != spec.payload]
         self._robot_only_xml = compose(robot_doc, own) if spec.payload is not None else self.xml
 
-        self.full_model = pin.buildModelFromXML(self.xml, root)
+        try:
+            self.full_model = pin.buildModelFromXML(self.xml, root)
+        except ValueError as err:  # urdfdom refused what the checks above let through
+            files = ", ".join(str(p) for p in (spec.urdf, *spec.attachments))
+            raise URDFError(f"{files}: Pinocchio cannot build the robot ({err})") from None
         self.full_model.gravity = pin.Motion.Zero()
         self.full_collision = pin.buildGeomFromUrdfString(
             self.full_model, self.xml, pin.GeometryType.COLLISION

@@ -39,6 +39,7 @@ def load_document(path: Path, fragment: bool = False) -> yourdfpy.URDF:
         raise URDFError(f"{path}: invalid URDF ({type(err).__name__}: {err})") from None
     if not doc.robot.links:
         raise URDFError(f"{path}: URDF has no <link>")
+    check_joint_links(path, doc, fragment)
     for link in doc.robot.links:
         for geom in [*link.collisions, *link.visuals]:
             if geom.geometry is not None and geom.geometry.mesh is not None:
@@ -48,6 +49,29 @@ def load_document(path: Path, fragment: bool = False) -> yourdfpy.URDF:
                 )
         check_link_inertial(path, link)
     return doc
+
+
+def check_joint_links(path: Path, doc: yourdfpy.URDF, fragment: bool) -> None:
+    """Joints join links of this file: each child defined here, no link twice a child.
+
+    In a full robot each parent is defined here too; a fragment's may be the robot's.
+    """
+    links = {link.name for link in doc.robot.links}
+    children: set[str] = set()
+    for joint in doc.robot.joints:
+        if joint.child not in links:
+            raise URDFError(
+                f"{path}: joint '{joint.name}' has child link '{joint.child}', which this "
+                f"file does not define (links: {', '.join(sorted(links))})"
+            )
+        if joint.child in children:
+            raise URDFError(f"{path}: link '{joint.child}' is the child of two joints")
+        children.add(joint.child)
+        if not fragment and joint.parent not in links:
+            raise URDFError(
+                f"{path}: joint '{joint.name}' has parent link '{joint.parent}', which this "
+                "file does not define"
+            )
 
 
 #: Numeric attributes of URDF elements, and whether they must be > 0.

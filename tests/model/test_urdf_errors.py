@@ -51,6 +51,25 @@ def test_unknown_parent_link(tmp_path):
         build(path)
 
 
+def test_joint_child_that_the_file_does_not_define(tmp_path):
+    path = fragment(tmp_path)
+    path.write_text(path.read_text().replace('<child link="box"/>', '<child link="crate"/>'))
+    with pytest.raises(
+        URDFError, match=r"box.urdf: joint 'box_mount' has child link 'crate', which this file"
+    ):
+        build(path)
+
+
+def test_link_that_is_the_child_of_two_joints(tmp_path):
+    path = fragment(tmp_path)
+    text = path.read_text()
+    joint = text[text.index("<joint") : text.index("</robot>")]
+    second = joint.replace("box_mount", "box_mount_2")
+    path.write_text(text.replace("</robot>", second + "</robot>"))
+    with pytest.raises(URDFError, match=r"link 'box' is the child of two joints"):
+        build(path)
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
