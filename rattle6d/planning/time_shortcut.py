@@ -16,13 +16,13 @@ from __future__ import annotations
 
 import bisect
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
 from rattle6d.planning.edge_checker import EdgeChecker
 from rattle6d.planning.global_plan import propagate
 from rattle6d.planning.shortcut import SteerFn
+from rattle6d.planning.steer import Steer
 
 #: Shortest stretch worth replacing [s] (shorter ones gain nothing measurable).
 MIN_SPAN_S = 1.0
@@ -30,18 +30,9 @@ MIN_SPAN_S = 1.0
 MIN_GAIN_S = 1e-3
 
 
-@dataclass(frozen=True)
-class Edges:
-    """A chain of constant-force edges: ``states[k]`` -> ``states[k + 1]`` under ``forces_N[k]``."""
-
-    states: np.ndarray
-    forces_N: np.ndarray
-    durations_s: np.ndarray
-
-    @property
-    def duration_s(self) -> float:
-        """Total duration [s]."""
-        return float(np.sum(self.durations_s))
+#: A chain of constant-force edges, ``states[k]`` -> ``states[k + 1]`` under
+#: ``forces_N[k]``: the same record as a steer's.
+Edges = Steer
 
 
 def _locate(times: list[float], t: float) -> tuple[int, float]:
