@@ -8,19 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rattle6d.dynamics.tracking_weights import TrackingWeights
+from rattle6d.dynamics.tracking_weights import TrackingWeights, authors_weights
 from rattle6d.settings import Settings, setting
-
-
-def _default_weights() -> TrackingWeights:
-    # Chosen on the closed loop (tools/sweep_nmpc_weights.py, results in
-    # tools/results/nmpc_weights.json): on granite_payload (seeds 0-2, info-aware and
-    # nominal) these track the local plan to 13.7 mm RMS with 9.9 N s of fuel; 3x
-    # stiffer 12.0 mm / 11.9 N s, 10x 12.4 mm / 14.0 N s, 1e4 / 1e3 29.9 mm / 20.3 N s
-    # (a stiff NMPC chases the 5 mm/s twist noise); on iss_jpm_cargo 5.0 mm / 19.3 N s
-    # against 24.5 mm / 36.5 N s for 1e4 / 1e3.
-    w = dict(position=10.0, attitude=1.0, velocity=5.0)
-    return TrackingWeights(**w, angular_velocity=1.0, force=1.0, torque=1.0, terminal=100.0)
 
 
 @dataclass(frozen=True)
@@ -51,7 +40,7 @@ class NmpcSettings(Settings):
     rate_hz: float = setting(10.0, gt=0.0, le=1000.0)
     horizon_steps: int = setting(20, ge=1, le=500)
     dt_s: float = setting(0.1, gt=0.0, le=10.0)
-    weights: TrackingWeights = setting(factory=_default_weights)
+    weights: TrackingWeights = setting(factory=authors_weights)
     max_qp_iterations: int = setting(200, ge=1, le=100000)
     qp_eps_abs: float = setting(1e-7, gt=0.0, le=1.0)
     time_budget_s: float = setting(0.1, gt=0.0, le=60.0)

@@ -45,3 +45,26 @@ class TrackingWeights(Settings):
     def input_diagonal(self, mode: ModeSpec | str) -> np.ndarray:
         """Diagonal of R in the input layout of ``mode`` (6 or 3 entries)."""
         return mode_spec(mode).axis_values(self.force, self.torque)
+
+
+def authors_weights() -> TrackingWeights:
+    """The RATTLE authors' tracking weights (W_x 10 / 1 / 5 / 1, W_u 1, W_N 100 W_x).
+
+    W_x: position, attitude, velocity, angular rate. The default of both the local
+    planner's tracking term and the NMPC. On the closed loop
+    (``tools/sweep_nmpc_weights.py``, ``tools/results/nmpc_weights.json``) they
+    track the local plan on ``granite_payload`` (seeds 0-2, info-aware and nominal)
+    to 13.7 mm RMS with 9.9 N s of fuel, against 12.0 mm / 11.9 N s 3x stiffer,
+    12.4 mm / 14.0 N s 10x and 29.9 mm / 20.3 N s at 1e4 / 1e3 (a stiff NMPC
+    chases the 5 mm/s twist noise); on ``iss_jpm_cargo`` 5.0 mm / 19.3 N s against
+    24.5 mm / 36.5 N s at 1e4 / 1e3.
+    """
+    return TrackingWeights(
+        position=10.0,
+        attitude=1.0,
+        velocity=5.0,
+        angular_velocity=1.0,
+        force=1.0,
+        torque=1.0,
+        terminal=100.0,
+    )

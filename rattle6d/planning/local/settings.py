@@ -7,7 +7,7 @@ from typing import Literal
 
 import numpy as np
 
-from rattle6d.dynamics.tracking_weights import TrackingWeights
+from rattle6d.dynamics.tracking_weights import TrackingWeights, authors_weights
 from rattle6d.exceptions import SettingsError
 from rattle6d.model.mode import NAMES_6DOF, ModeSpec
 from rattle6d.planning.gamma import GammaSettings
@@ -28,12 +28,6 @@ DEFAULT_STD_FLOOR = {
     "Ixz": 0.002,
     "Iyz": 0.002,
 }
-
-
-def _default_weights() -> TrackingWeights:
-    # the RATTLE authors' W_x = [10 (position), 5 (velocity), 1, ...], W_u = 1, W_N = 100
-    w = dict(position=10.0, attitude=1.0, velocity=5.0)
-    return TrackingWeights(**w, angular_velocity=1.0, force=1.0, torque=1.0, terminal=100.0)
 
 
 @dataclass(frozen=True)
@@ -107,7 +101,7 @@ class LocalPlannerSettings(Settings):
     dt_s: float = setting(0.3, gt=0.0, le=60.0)
     horizon_steps: int = setting(40, ge=2, le=500)
     replan_period_s: float = setting(12.0, gt=0.0, le=3600.0)
-    weights: TrackingWeights = setting(factory=_default_weights)
+    weights: TrackingWeights = setting(factory=authors_weights)
     gamma: GammaSettings = setting(factory=GammaSettings)
     criterion: Literal["A", "D", "E"] = setting("A", choices=("A", "D", "E"))
     info_weights: dict[str, float] | None = setting(None, keys=NAMES_6DOF, ge=0.0, nullable=True)
