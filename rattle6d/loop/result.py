@@ -122,6 +122,7 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
         if targets
         else {}
     )
+    t_all = max(reached.values()) if reached and None not in reached.values() else None
     return {
         "scenario": scenario.name,
         "scenario_file": str(Path(scenario.source).resolve()) if scenario.source else None,
@@ -140,9 +141,10 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
         "crlb_efficiency": outcome.crlb_efficiency,
         "precision_target_std": targets,
         "time_to_precision_s": reached,
-        # every parameter at its target (None while any is not)
-        "time_to_precision_all_s": (
-            max(reached.values()) if reached and None not in reached.values() else None
+        # every parameter at its target (None while any is not), and the fuel spent by then
+        "time_to_precision_all_s": t_all,
+        "fuel_to_precision_Ns": (
+            None if t_all is None else _fuel_until(tr.t_s, u[:, :nlin], dt, t_all)
         ),
         "min_clearance_m": float(np.min(tr.clearance_m)) if tr.clearance_m else None,
         "wall_time_s": outcome.wall_time_s,
@@ -173,6 +175,12 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
         "events": [{"time_s": t, "event": what} for t, what in c.events],
         "estimator_counters": _counters(est),
     }
+
+
+def _fuel_until(t_s: list[float], force: np.ndarray, dt_s: float, until_s: float) -> float:
+    """Integral of the force norm over the control steps that end by ``until_s`` [N s]."""
+    done = np.asarray(t_s, dtype=float) <= until_s + 1e-9
+    return float(np.sum(np.linalg.norm(force[done], axis=1)) * dt_s)
 
 
 def est_nees(outcome: LoopOutcome) -> float | None:

@@ -69,6 +69,19 @@ def test_time_to_precision_is_read_off_the_logged_std(short_run):
         assert log.theta_std[~after, j][-1] > target or t_hit == log.t_s[0], name
     times = list(s["time_to_precision_s"].values())
     assert s["time_to_precision_all_s"] == (None if None in times else max(times))
+    # a looser target, reached by every parameter: the fuel summed up to that step
+    from dataclasses import replace
+
+    from rattle6d.loop.result import summarise
+
+    loose = replace(result.scenario, run=replace(result.scenario.run, precision_fraction=0.1))
+    s = summarise(result.outcome, loose, result.seed, nominal=False)
+    assert s["time_to_precision_all_s"] is not None
+    done = log.t_s <= s["time_to_precision_all_s"] + 1e-9
+    dt = 1.0 / result.scenario.controller.rate_hz
+    expected = np.sum(np.linalg.norm(log.u_cmd[done, :2], axis=1)) * dt
+    assert s["fuel_to_precision_Ns"] == pytest.approx(expected, rel=1e-12)
+    assert s["fuel_to_precision_Ns"] < s["fuel_Ns"]
 
 
 def test_every_output_file_exists_and_parses(short_run):
