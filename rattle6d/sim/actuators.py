@@ -47,15 +47,36 @@ class Actuators:
 
     def step(self, wrench_cmd: np.ndarray, dt_s: float) -> np.ndarray:
         """Applied wrench held over the next internal step."""
+        return self.steps(wrench_cmd, dt_s, 1)[0]
+
+    def steps(self, wrench_cmd: np.ndarray, dt_s: float, count: int) -> np.ndarray:
+        """Applied wrenches of ``count`` internal steps under one command, (count, n).
+
+        The same numbers as ``count`` calls of :meth:`step`: the noise of all steps is
+        drawn at once, in the order those calls draw it (for each step the
+        multiplicative noise, then the additive one).
+        """
         target = self.saturate(wrench_cmd)
+        n = target.shape[0]
         tau = self.settings.time_constant_s
+        lagged = np.empty((count, n))
         if tau > 0:
-            self.lagged = target + (self.lagged - target) * np.exp(-dt_s / tau)
+            decay = np.exp(-dt_s / tau)
+            lag = self.lagged
+            for i in range(count):
+                lag = target + (lag - target) * decay
+                lagged[i] = lag
+            self.lagged = lag
         else:
+            lagged[:] = target
             self.lagged = target
-        n = self.lagged.shape[0]
         mult = self.settings.multiplicative_noise_std
-        noise_m = self.rng.standard_normal(n) * mult if mult > 0 else 0.0
-        noise_a = self.rng.standard_normal(n) * self.additive_std
-        self.applied = self.lagged * (1.0 + noise_m) + noise_a
-        return self.applied
+        if mult > 0:
+            draws = self.rng.standard_normal((count, 2, n))
+            noise_m, noise_a = draws[:, 0] * mult, draws[:, 1] * self.additive_std
+        else:
+            noise_m, noise_a = 0.0, self.rng.standard_normal((count, n)) * self.additive_std
+        applied = lagged * (1.0 + noise_m) + noise_a
+        if count:
+            self.applied = applied[-1].copy()
+        return applied

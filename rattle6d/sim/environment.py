@@ -27,6 +27,22 @@ class Environment:
             settings.disturbance_force_std_N, settings.disturbance_torque_std_Nm
         )
 
+    @property
+    def active(self) -> bool:
+        """Whether any force acts: friction, drag or a disturbance.
+
+        An inactive environment's :meth:`wrench` is exactly ``+0.0`` in every
+        component (``-0 * v - 0 * v / |v| + 0``), so adding it changes nothing but
+        the sign of a zero; the simulator then adds ``0.0`` instead of calling it.
+        """
+        s = self.settings
+        return bool(
+            s.coulomb_friction_N
+            or s.viscous_friction_Nspm
+            or s.angular_friction_Nmsprad
+            or np.any(self.disturbance_std > 0)
+        )
+
     def reset(self) -> None:
         """Draw the disturbance from its stationary distribution."""
         if np.any(self.disturbance_std > 0):

@@ -74,6 +74,9 @@ class MultibodyPlant:
             self.stiffness = omega**2 * eff
             self.damping = 2 * damping_ratio * omega * eff
         self._tau = np.zeros(self.model.nv)
+        self._q_ref_arm = self.q_ref[self.nq_root :].copy()
+        self._neg_stiffness = -self.stiffness
+        self._twist_axes = list(self.mode.wrench_axes)
 
     # ---- dynamics -------------------------------------------------------------------
     def root_force_from_cm0(self, wrench_cm0: np.ndarray) -> np.ndarray:
@@ -84,25 +87,33 @@ class MultibodyPlant:
     def acceleration(self, q: np.ndarray, v: np.ndarray, root_force: np.ndarray) -> np.ndarray:
         """``pin.aba`` with the root force and the arm servo torques."""
         tau = self._tau
-        tau[: self.nv_root] = root_force
+        nv_root = self.nv_root
+        tau[:nv_root] = root_force
         if self.nv_arm:
-            dq = q[self.nq_root :] - self.q_ref[self.nq_root :]
-            tau[self.nv_root :] = -self.stiffness * dq - self.damping * v[self.nv_root :]
+            dq = q[self.nq_root :] - self._q_ref_arm
+            tau[nv_root:] = self._neg_stiffness * dq - self.damping * v[nv_root:]
         return pin.aba(self.model, self.data, q, v, tau)
 
     def step(self, q, v, root_force, dt_s: float):
         """One RK4 step on the manifold with the root force held constant."""
-        model = self.model
-        a1 = self.acceleration(q, v, root_force)
-        v2 = v + 0.5 * dt_s * a1
-        a2 = self.acceleration(pin.integrate(model, q, 0.5 * dt_s * v), v2, root_force)
-        v3 = v + 0.5 * dt_s * a2
-        a3 = self.acceleration(pin.integrate(model, q, 0.5 * dt_s * v2), v3, root_force)
+        model, acc, integrate = self.model, self.acceleration, pin.integrate
+        half = 0.5 * dt_s  # the products below group as (0.5 * dt_s) * a
+        a1 = acc(q, v, root_force)
+        v2 = v + half * a1
+        a2 = acc(integrate(model, q, half * v), v2, root_force)
+        v3 = v + half * a2
+        a3 = acc(integrate(model, q, half * v2), v3, root_force)
         v4 = v + dt_s * a3
-        a4 = self.acceleration(pin.integrate(model, q, dt_s * v3), v4, root_force)
-        q_next = pin.integrate(model, q, dt_s / 6 * (v + 2 * v2 + 2 * v3 + v4))
-        v_next = v + dt_s / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        a4 = acc(integrate(model, q, dt_s * v3), v4, root_force)
+        sixth = dt_s / 6
+        q_next = integrate(model, q, sixth * (v + 2 * v2 + 2 * v3 + v4))
+        v_next = v + sixth * (a1 + 2 * a2 + 2 * a3 + a4)
         return q_next, v_next
+
+    def cm0_twist(self, v: np.ndarray) -> np.ndarray:
+        """Body twist of CM0 (the twist part of :meth:`cm0_state`, same numbers)."""
+        twist = self.placement.actInv(pin.Motion(_embed6(self.mode, v[: self.nv_root])))
+        return twist.vector[self._twist_axes]
 
     # ---- CM0 state conversions -----------------------------------------------------------
     def _root_pose(self, q: np.ndarray) -> pin.SE3:

@@ -184,9 +184,23 @@ class TruthSimulator:
             self.stats.saturated_steps += 1
         n_steps = round(duration_s / self.dt_s)
         per_sample = self.settings.steps_per_sample
+        dt = self.dt_s
+        applied = self.actuators.steps(cmd, dt, n_steps)  # the command is held: noise at once
+        environment = self.environment if self.environment.active else None
+        stats = self.stats
         out: list[Measurement] = []
-        for _ in range(n_steps):
-            self._internal_step(cmd)
+        for i in range(n_steps):
+            plant = self._plants[self._stage]
+            if environment is None:
+                wrench = applied[i] + 0.0  # what adding the inactive environment's +0 does
+            else:
+                wrench = applied[i] + environment.wrench(plant.cm0_twist(self._v), dt)
+            root_force = plant.root_force_from_cm0(wrench)
+            self._q, self._v = plant.step(self._q, self._v, root_force, dt)
+            self._k += 1
+            stats.steps += 1
+            if self._stage < len(self._change_steps) and self._k >= self._change_steps[self._stage]:
+                self._switch_payload()
             if self._k % per_sample == 0:
                 out.append(self.sensor.measure(self.time_s, self.state))
         return out
@@ -196,18 +210,6 @@ class TruthSimulator:
         return self.sensor.measure(self.time_s, self.state)
 
     # ---- internals ------------------------------------------------------------------------
-    def _internal_step(self, cmd: np.ndarray) -> None:
-        plant = self.plant
-        x = plant.cm0_state(self._q, self._v)
-        twist = x[self.mode.twist]
-        wrench = self.actuators.step(cmd, self.dt_s) + self.environment.wrench(twist, self.dt_s)
-        root_force = plant.root_force_from_cm0(wrench)
-        self._q, self._v = plant.step(self._q, self._v, root_force, self.dt_s)
-        self._k += 1
-        self.stats.steps += 1
-        if self._stage < len(self._change_steps) and self._k >= self._change_steps[self._stage]:
-            self._switch_payload()
-
     def _switch_payload(self) -> None:
         old = self.plant
         self._stage += 1

@@ -116,6 +116,42 @@ def _information_cost(model, cfg, formulation, z, f_prior_v, weights, floor, mu)
     return criterion_expr(ca.diag(mu * (1 + gain)), ca.DM.ones(model.nr), cfg.criterion, 1e-6 * mu)
 
 
+def solver_options(
+    cfg: LocalPlannerSettings,
+    formulation: str,
+    warm: bool,
+    max_iter: int | None = None,
+    mu_init: float | None = None,
+) -> tuple[str, dict]:
+    """Name and options of one solver of a formulation (structure options aside).
+
+    Args:
+        cfg: Planner settings (solver, tolerances, barrier, bound push).
+        formulation: ``exact``, ``projected`` or ``tracking``.
+        warm: Interior-point start for warm starts instead of the cold one.
+        max_iter: Iteration cap (default ``cfg.max_iter``).
+        mu_init: Initial barrier overriding the warm / cold one.
+    """
+    mu_default, push = (
+        (cfg.warm_mu_init, cfg.warm_bound_push) if warm else (cfg.mu_init, cfg.bound_push)
+    )
+    mu_init = mu_default if mu_init is None else mu_init
+    max_iter = cfg.max_iter if max_iter is None else int(max_iter)
+    inner = {
+        "print_level": 0,
+        "max_iter": max_iter,
+        "tol": cfg.tol,
+        "mu_init": mu_init,
+        "bound_push": push,
+        "bound_frac": push,
+    }
+    if cfg.solver == "ipopt":
+        inner["sb"] = "yes"
+    opts = {"expand": cfg.expand, "print_time": False, cfg.solver: inner}
+    name = f"local_{formulation}_{cfg.solver}_{'warm' if warm else 'cold'}_{max_iter}"
+    return name, opts
+
+
 def build_nlp(
     model: InformationModel,
     cfg: LocalPlannerSettings,
@@ -153,10 +189,6 @@ def build_nlp(
     else:
         nz = model.nz_exact if formulation == "exact" else model.nz_projected
     solver_name = cfg.solver
-    mu_init_default, push = (
-        (cfg.warm_mu_init, cfg.warm_bound_push) if warm else (cfg.mu_init, cfg.bound_push)
-    )
-    mu_init = mu_init if mu_init is not None else mu_init_default
 
     x_start, x_goal = ca.MX.sym("x_start", nx), ca.MX.sym("x_goal", nx)
     eta = ca.MX.sym("eta", ne)
@@ -246,37 +278,9 @@ def build_nlp(
             model, cfg, formulation, zs[n], f_prior_v, weights, floor, mu
         )
     nlp = {"x": ca.vertcat(*w_list), "p": p, "f": cost, "g": ca.vertcat(*g_list)}
-    max_iter = cfg.max_iter if max_iter is None else int(max_iter)
+    name, opts = solver_options(cfg, formulation, warm, max_iter, mu_init)
     if solver_name == "fatrop":
-        opts = {
-            "structure_detection": "auto",
-            "equality": equality,
-            "expand": cfg.expand,
-            "print_time": False,
-            "fatrop": {
-                "print_level": 0,
-                "max_iter": max_iter,
-                "tol": cfg.tol,
-                "mu_init": mu_init,
-                "bound_push": push,
-                "bound_frac": push,
-            },
-        }
-    else:
-        opts = {
-            "expand": cfg.expand,
-            "print_time": False,
-            "ipopt": {
-                "print_level": 0,
-                "max_iter": max_iter,
-                "tol": cfg.tol,
-                "sb": "yes",
-                "mu_init": mu_init,
-                "bound_push": push,
-                "bound_frac": push,
-            },
-        }
-    name = f"local_{formulation}_{solver_name}_{'warm' if warm else 'cold'}_{max_iter}"
+        opts = {"structure_detection": "auto", "equality": equality, **opts}
     solver = ca.nlpsol(name, solver_name, nlp, opts)
     constraint_fn = ca.Function(f"{name}_g", [nlp["x"], p], [nlp["g"]]).expand()
     return BuiltNlp(

@@ -96,6 +96,11 @@ class LocalPlannerSettings(Settings):
             ``tools/bench_local.py`` before setting it.
         cold_capped_mu_init: Initial barrier of that capped cold solve.
         expand: Expand the NLP to SX before solving (faster evaluations).
+        compile: Generate C for the NLP stage by stage, compile it with gcc once per
+            machine and load fatrop's solvers from it (:mod:`rattle6d.solver_store`:
+            setup ~0.1 s instead of seconds, solves ~3x faster); without gcc or a
+            writable cache, or with ipopt, the NLP is built in memory (same problem,
+            CasADi's virtual machine; solutions agree to rounding).
         time_budget_fraction: Wall-time budget of one replan, as a fraction of
             ``replan_period_s``: every solve runs where it can be abandoned
             (:mod:`rattle6d.deadline`) and a replan out of time returns its fallback.
@@ -138,6 +143,7 @@ class LocalPlannerSettings(Settings):
     cold_iteration_cap: int = setting(0, ge=0)
     cold_capped_mu_init: float = setting(0.01, gt=0.0)
     expand: bool = setting(True)
+    compile: bool = setting(True)
     time_budget_fraction: float = setting(0.5, gt=0.0, le=1.0)
 
     @property

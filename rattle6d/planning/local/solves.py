@@ -20,10 +20,11 @@ import numpy as np
 from rattle6d.deadline import call_function
 from rattle6d.model.limits import Limits
 from rattle6d.planning.local.model import InformationModel, vech_numpy
-from rattle6d.planning.local.nlp import BuiltNlp, build_nlp
+from rattle6d.planning.local.nlp import BuiltNlp, build_nlp, solver_options
 from rattle6d.planning.local.outcome import LocalStatus, SolveOutcome
 from rattle6d.planning.local.problem import LocalProblem
 from rattle6d.planning.local.settings import LocalPlannerSettings
+from rattle6d.planning.local.staged import CompiledNlp, compiled_nlp
 from rattle6d.planning.local.strategy import SolveStrategy
 
 #: Largest constraint violation accepted in a returned solution (scaled units).
@@ -32,6 +33,11 @@ FEASIBILITY_TOL = 1e-4
 
 class NlpSet:
     """The NLPs of a planner, built once (capped ones on first use), and their solves.
+
+    With ``settings.compile`` (and fatrop) each formulation's NLP comes from its
+    compiled library (:mod:`rattle6d.planning.local.staged`), which every solver of
+    that formulation shares; without a compiler or a writable cache, each solver is
+    built in memory (:func:`~rattle6d.planning.local.nlp.build_nlp`).
 
     Args:
         model: Stage Functions of the planner.
@@ -52,6 +58,7 @@ class NlpSet:
         self.model, self.settings, self.strategy = model, settings, strategy
         self.limits, self.constraints = limits, tuple(constraints)
         self.u_max = limits.wrench_bound(model.mode)
+        self._libraries: dict[str, CompiledNlp | None] = {}
         f = strategy.formulation
         self.cold = self._build(f, warm=False)
         self.warm = self._build(f, warm=True)
@@ -69,7 +76,30 @@ class NlpSet:
         step = ca.Function("step_dt", [x, u, e], [model.step(x, u, e, settings.dt_s)])
         self._rollout_fn = step.mapaccum("rollout", settings.horizon_steps, [0], [0])
 
+    @property
+    def compiled(self) -> bool:
+        """Whether the solvers run compiled stage Functions (else CasADi's VM)."""
+        return all(lib is not None for lib in self._libraries.values()) and bool(self._libraries)
+
+    def _library(self, formulation: str) -> CompiledNlp | None:
+        if formulation not in self._libraries:
+            lib = None
+            if self.settings.compile and self.settings.solver == "fatrop":
+                lib = compiled_nlp(
+                    self.model,
+                    self.settings,
+                    self.strategy,
+                    self.limits,
+                    formulation,
+                    self.constraints,
+                )
+            self._libraries[formulation] = lib
+        return self._libraries[formulation]
+
     def _build(self, formulation: str, warm: bool, **kwargs) -> BuiltNlp:
+        library = self._library(formulation)
+        if library is not None:
+            return library.built(*solver_options(self.settings, formulation, warm, **kwargs))
         return build_nlp(
             self.model,
             self.settings,
