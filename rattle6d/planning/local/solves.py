@@ -17,7 +17,7 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 
-from rattle6d.deadline import call_function
+from rattle6d.deadline_worker import DeadlineWorker
 from rattle6d.model.limits import Limits
 from rattle6d.planning.local.model import InformationModel, vech_numpy
 from rattle6d.planning.local.nlp import BuiltNlp, build_nlp, solver_options
@@ -59,6 +59,7 @@ class NlpSet:
         self.limits, self.constraints = limits, tuple(constraints)
         self.u_max = limits.wrench_bound(model.mode)
         self._libraries: dict[str, CompiledNlp | None] = {}
+        self._worker = DeadlineWorker()  # the solves' process, forked on the first one
         f = strategy.formulation
         self.cold = self._build(f, warm=False)
         self.warm = self._build(f, warm=True)
@@ -75,6 +76,7 @@ class NlpSet:
         e = ca.MX.sym("eta", model.neta)
         step = ca.Function("step_dt", [x, u, e], [model.step(x, u, e, settings.dt_s)])
         self._rollout_fn = step.mapaccum("rollout", settings.horizon_steps, [0], [0])
+        self._worker.start()  # forked here (setup), not in the first replan
 
     @property
     def compiled(self) -> bool:
@@ -99,7 +101,13 @@ class NlpSet:
     def _build(self, formulation: str, warm: bool, **kwargs) -> BuiltNlp:
         library = self._library(formulation)
         if library is not None:
-            return library.built(*solver_options(self.settings, formulation, warm, **kwargs))
+            nlp = library.built(*solver_options(self.settings, formulation, warm, **kwargs))
+        else:
+            nlp = self._build_in_memory(formulation, warm, **kwargs)
+        self._worker.register_function(nlp.solver)
+        return nlp
+
+    def _build_in_memory(self, formulation: str, warm: bool, **kwargs) -> BuiltNlp:
         return build_nlp(
             self.model,
             self.settings,
@@ -151,8 +159,9 @@ class NlpSet:
             warm: Use the warm-start interior-point settings.
             nlp: A capped NLP to use instead (its iterate may be accepted re-simulated).
             deadline: ``time.perf_counter()`` by which the solve must be done; the
-                solve runs where it can be abandoned (:func:`rattle6d.deadline.call_function`)
-                and an abandoned one is a ``DEADLINE`` outcome. ``None``: in process.
+                solve runs where it can be abandoned (this set's
+                :class:`~rattle6d.deadline_worker.DeadlineWorker`) and an abandoned one is
+                a ``DEADLINE`` outcome. ``None``: in process.
         """
         t0 = time.perf_counter()
         tracking = gamma == 0.0
@@ -206,7 +215,7 @@ class NlpSet:
         remaining = deadline - time.perf_counter()
         if not remaining > 0:
             return SolveOutcome(False, LocalStatus.DEADLINE, "no time left", *nan, -1, 0.0)
-        outcome = call_function(nlp.solver, remaining, **inputs)
+        outcome = self._worker.call_function(nlp.solver, remaining, **inputs)
         if outcome.completed:
             return outcome.value.outputs, outcome.value.stats
         status = LocalStatus.DEADLINE if outcome.timed_out else LocalStatus.ERROR
