@@ -22,6 +22,19 @@ from rattle6d.exceptions import ParameterError
 from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.model.parameters import Parametrisation, to_pi_expr
 
+#: The Functions a FreeFlyerDynamics holds, shared by every instance of one (mode, parametrisation).
+_FUNCTIONS = (
+    "f",
+    "step",
+    "step_jacobians",
+    "integrate_fn",
+    "difference_fn",
+    "step_tangent_jacobians",
+    "inverse_dynamics",
+    "regressor",
+)
+_BUILT: dict[tuple[str, str], dict[str, ca.Function]] = {}
+
 
 def quaternion_multiply(a, b):
     """Hamilton product of two quaternions in ``(x, y, z, w)`` order."""
@@ -60,7 +73,15 @@ class FreeFlyerDynamics:
         self.parametrisation = parametrisation
         self.nx, self.ndx, self.nu = mode.nx, mode.ndx, mode.nu
         self.ntheta = mode.ntheta
+        key = (repr(mode), parametrisation)
+        if key not in _BUILT:  # the Functions are immutable: built once per process
+            self._build()
+            _BUILT[key] = {name: getattr(self, name) for name in _FUNCTIONS}
+        for name, fn in _BUILT[key].items():
+            setattr(self, name, fn)
 
+    def _build(self) -> None:
+        mode, parametrisation = self.mode, self.parametrisation
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         theta = ca.SX.sym("theta", self.ntheta)
