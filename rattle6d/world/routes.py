@@ -17,22 +17,14 @@ are the bounding box of the keep-in boxes of every module on the chain from
 the start's module to the goal's, so no route is cut off by them.
 
 Reachability. A route is kept only when a chain of free balls joins its
-endpoints (:func:`balls_join`): the signed distance ``d`` of the planning
-volume is 1-Lipschitz in the translation, so the volume is free by more than
-``c`` in the ball of radius ``d(p) - c`` around ``p``; two such balls around
-lattice points ``p, q`` cover the segment between them when
-``(d(p) - c) + (d(q) - c) > |p - q|``. A best-first search over a cubic
-lattice anchored at the start finds such a chain, a proof that a path with
-clearance ``c`` exists inside the planner bounds (here ``c`` is the planner's
-sweep margin at the speed limit, the clearance it asks of a state moving at
-full speed).
+endpoints inside the planner bounds
+(:func:`~rattle6d.collision.reachability.balls_join`): a proof that the
+planning volume can move from one to the other without touching anything.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import heapq
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -40,8 +32,7 @@ from typing import Literal
 
 import numpy as np
 
-from rattle6d.collision.edge import sweep_margin_m
-from rattle6d.collision.world import CollisionWorld
+from rattle6d.collision.reachability import balls_join
 from rattle6d.dynamics.state import rotation_from_quat_xyzw
 from rattle6d.exceptions import ScenarioError
 from rattle6d.loop.components import build_global_planner, prior_body
@@ -159,68 +150,6 @@ def route_scenario(base: Scenario, route: Route) -> Scenario:
     return s
 
 
-def balls_join(
-    world: CollisionWorld,
-    start_m: Sequence[float],
-    goal_m: Sequence[float],
-    *,
-    clearance_m: float = 0.0,
-    cell_m: float = 0.1,
-    max_points: int = 300_000,
-) -> bool:
-    """Whether a chain of free balls joins two CM0 positions (see the module docstring).
-
-    Args:
-        world: Collision world (its planning volume and centre region).
-        start_m: Start CM0 position [m].
-        goal_m: Goal CM0 position [m].
-        clearance_m: Clearance the path must keep [m].
-        cell_m: Lattice spacing [m].
-        max_points: Cap on the lattice points queried (``False`` when reached).
-
-    Returns:
-        ``True`` only when a chain is found: a path of clearance ``clearance_m`` exists.
-    """
-    p0 = np.asarray(start_m, dtype=float)
-    goal = np.asarray(goal_m, dtype=float)
-
-    def radius(p: np.ndarray) -> float:
-        if not world.in_center_region(*p):
-            return -1.0
-        return world.distance_m(*p) - clearance_m
-
-    r_goal = radius(goal)
-    if r_goal <= 0.0:
-        return False
-    radii: dict[tuple[int, int, int], float] = {(0, 0, 0): radius(p0)}
-    if radii[(0, 0, 0)] <= 0.0:
-        return False
-    steps = [s for s in itertools.product((-1, 0, 1), repeat=3) if any(s)]
-    lengths = {s: cell_m * math.sqrt(s[0] ** 2 + s[1] ** 2 + s[2] ** 2) for s in steps}
-    tie = itertools.count()
-    heap = [(float(np.linalg.norm(goal - p0)), next(tie), (0, 0, 0))]
-    closed: set[tuple[int, int, int]] = set()
-    while heap and len(radii) < max_points:
-        h, _, k = heapq.heappop(heap)
-        if k in closed:
-            continue
-        closed.add(k)
-        r = radii[k]
-        if h < r + r_goal:
-            return True
-        p = p0 + cell_m * np.asarray(k, dtype=float)
-        for s in steps:
-            n = (k[0] + s[0], k[1] + s[1], k[2] + s[2])
-            if n in closed:
-                continue
-            q = p + cell_m * np.asarray(s, dtype=float)
-            if n not in radii:
-                radii[n] = radius(q)
-            if radii[n] > 0.0 and r + radii[n] > lengths[s]:
-                heapq.heappush(heap, (float(np.linalg.norm(goal - q)), next(tie), n))
-    return False
-
-
 def random_routes(
     n: int,
     seed: int,
@@ -230,6 +159,7 @@ def random_routes(
     pairs: Sequence[tuple[str, str]] | None = None,
     attitudes: AttitudeSet = "yaw90",
     min_distance_m: float = 1.0,
+    max_distance_m: float = math.inf,
     reachable: bool = True,
     max_draws: int = 400,
 ) -> tuple[Route, ...]:
@@ -238,18 +168,20 @@ def random_routes(
     Module pairs cycle through every ordered pair of ``modules`` (or ``pairs``),
     shuffled anew each cycle; for each route, attitudes and endpoints (uniform
     in the module's boxes, by volume) are drawn until both endpoints are valid,
-    in different modules, at least ``min_distance_m`` apart and (``reachable``)
+    in different modules, ``min_distance_m`` to ``max_distance_m`` apart and (``reachable``)
     joined by a chain of free balls (see the module docstring).
 
     Args:
         n: Number of routes.
         seed: Seed of the draws (NumPy PCG64).
-        base: Base ISS scenario, or a shipped scenario's name.
+        base: Base ISS scenario, or a shipped scenario's name; the modules are
+            those of its keep-in boxes (NASA's for the shipped ISS scenarios).
         modules: Modules the endpoints may lie in (names of
             :data:`~rattle6d.world.iss_modules.ISS_MODULE_ORIGINS_M`).
         pairs: (start module, goal module) pairs to cycle through instead.
         attitudes: ``identity``, ``yaw90`` (about the ISS z axis) or ``uniform``.
         min_distance_m: Smallest straight-line distance start - goal [m].
+        max_distance_m: Largest one [m].
         reachable: Keep only routes proven reachable inside the planner bounds.
         max_draws: Draws per route before giving up.
 
@@ -266,7 +198,7 @@ def random_routes(
         raise ScenarioError(
             f"random_routes needs n >= 0 and attitudes in {ATTITUDE_SETS}, got {n}, {attitudes!r}"
         )
-    found = iss_modules()
+    found = iss_modules(scenario.world.keep_in)
     pairs = _pairs(found, modules, pairs)
     robot = load_robot(scenario.robot)
     draw = _Draw(scenario, found, robot.collision_parts, prior_body(scenario, robot).mass_kg)
@@ -279,7 +211,9 @@ def random_routes(
         a, b = order.pop(0)
         reasons: dict[str, int] = {}
         for _ in range(max_draws):
-            route, why = draw.route(rng, i, seed, a, b, attitudes, min_distance_m, reachable)
+            route, why = draw.route(
+                rng, i, seed, a, b, attitudes, (min_distance_m, max_distance_m), reachable
+            )
             if route is not None:
                 routes.append(route)
                 break
@@ -342,7 +276,7 @@ class _Draw:
         box = m.boxes[int(rng.choice(len(w), p=w / w.sum()))]
         return tuple(float(v) for v in rng.uniform(box.min_m, box.max_m))  # type: ignore
 
-    def route(self, rng, i, seed, a, b, attitudes, min_distance_m, reachable):
+    def route(self, rng, i, seed, a, b, attitudes, distance_m, reachable):
         """A route, or ``None`` and why the draw was refused."""
         chain = module_path(self.modules, a, b)
         bounds = union_bounds([box for m in chain for box in self.modules[m].boxes])
@@ -350,8 +284,8 @@ class _Draw:
         start, goal = self.point(rng, a), self.point(rng, b)
         if b in modules_at(self.modules, start) or a in modules_at(self.modules, goal):
             return None, "endpoint on a shared face"
-        if math.dist(start, goal) < min_distance_m:
-            return None, "too close"
+        if not distance_m[0] <= math.dist(start, goal) <= distance_m[1]:
+            return None, "distance out of range"
         kp = self.planner(bounds, q_start)
         if kp.state_error(start, (0.0, 0.0, 0.0)) is not None:
             return None, "start not free"
@@ -361,8 +295,7 @@ class _Draw:
         if kp.collision.parts_distance_m(goal, rotation_from_quat_xyzw(q_goal)) <= margin:
             return None, "goal not free at the goal attitude"
         if reachable:
-            clearance = sweep_margin_m(kp.bounds.max_speed_mps, kp.accel_norm_mps2, kp.step_s)
-            if not balls_join(kp.collision, start, goal, clearance_m=clearance):
+            if not balls_join(kp.collision, start, goal):
                 return None, "not proven reachable"
         route = Route(
             i, seed, a, b, start, goal, q_start, q_goal, chain, bounds.min_m, bounds.max_m
