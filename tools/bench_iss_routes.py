@@ -26,6 +26,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy: small produc
 
 import argparse
 import concurrent.futures
+import contextlib
 import json
 import multiprocessing
 import platform
@@ -70,8 +71,12 @@ def run_one(job: dict) -> dict:
             if k not in ("name", "distance_m")
         }
     )
+    plans: list[dict] = []
     t0 = time.perf_counter()
-    res = rattle6d.run(route_scenario(base, route), seed=job["run_seed"], nominal=job["nominal"])
+    with _recording_local_plans(plans):
+        res = rattle6d.run(
+            route_scenario(base, route), seed=job["run_seed"], nominal=job["nominal"]
+        )
     wall = time.perf_counter() - t0
     s = res.summary
     ec = s["estimator_counters"]
@@ -111,7 +116,48 @@ def run_one(job: dict) -> dict:
         "min_clearance_m": s["min_clearance_m"],
         "fuel_Ns": s["fuel_Ns"],
         "events": s["events"],
+        "local_plans": plans,
+        "fallback_reasons": _count(p["status"] for p in plans if p["fallback"]),
     }
+
+
+def _count(values) -> dict:
+    out: dict = {}
+    for v in values:
+        out[v] = out.get(v, 0) + 1
+    return out
+
+
+@contextlib.contextmanager
+def _recording_local_plans(log: list):
+    """Record what each local plan of the loop was (time, fresh or fallback, status, gamma).
+
+    The loop counts fallbacks but not why; this wraps the loop's local-planning step
+    for the run and restores it afterwards.
+    """
+    from rattle6d.loop.local_step import LocalStep
+
+    plan = LocalStep.plan
+
+    def recording(self, t_s, *args, **kwargs):
+        result = plan(self, t_s, *args, **kwargs)
+        log.append(
+            {
+                "t_s": float(t_s),
+                "fallback": bool(result.fallback),
+                "status": result.status,
+                "gamma": float(result.gamma),
+                "solve_ms": float(result.solve_ms),
+                "deadline_misses": int(result.deadline_misses),
+            }
+        )
+        return result
+
+    LocalStep.plan = recording
+    try:
+        yield
+    finally:
+        LocalStep.plan = plan
 
 
 def _stats(values) -> dict | None:
@@ -145,6 +191,10 @@ def summarise(rows: list[dict]) -> dict:
         "deadline_misses": sum(r["deadline_misses"] for r in rows),
         "runs_with_deadline_misses": sum(r["deadline_misses"] > 0 for r in rows),
         "local_fallbacks": sum(r["local_fallbacks"] for r in rows),
+        "local_plans": sum(len(r["local_plans"]) for r in rows),
+        "fallback_reasons": _count(
+            p["status"] for r in rows for p in r["local_plans"] if p["fallback"]
+        ),
         "nmpc_late": sum(r["nmpc_late"] for r in rows),
         "rejected_rate_pooled": rej / valid if valid else None,
         "rejected_rate": _stats(r["rejected_rate"] for r in rows),
@@ -295,7 +345,8 @@ def print_summary(doc: dict) -> None:
         pooled = s["rejected_rate_pooled"]
         print(
             f"  deadline misses {s['deadline_misses']} in {s['runs_with_deadline_misses']} runs, "
-            f"local fallbacks {s['local_fallbacks']}, NMPC late {s['nmpc_late']}, rejected "
+            f"local fallbacks {s['local_fallbacks']}/{s['local_plans']} "
+            f"{s['fallback_reasons']}, NMPC late {s['nmpc_late']}, rejected "
             f"measurements {'-' if pooled is None else f'{100 * pooled:.1f} %'} pooled, NEES "
             f"inside {s['nees_band'][0]:.2f}..{s['nees_band'][1]:.2f}: "
             f"{100 * s['nees_in_band_fraction']:.0f} %"
