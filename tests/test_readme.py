@@ -44,3 +44,16 @@ def test_readme_paper_table_matches_the_stored_comparison():
     data = __import__("json").loads(RESULT.read_text())
     assert readme_block((ROOT / "README.md").read_text()) == render(data)
     assert len(data["info_aware"]) == len(data["nominal"]) == len(data["seeds"]) >= 10
+
+
+def test_readme_iss_routes_table_matches_the_stored_benchmark():
+    import json
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    from bench_iss_routes import RESULT, readme_block, render
+
+    data = json.loads(RESULT.read_text())
+    assert readme_block((ROOT / "README.md").read_text()) == render(data)
+    modes = data["args"]["modes"]
+    assert len(data["rows"]) == len(data["routes"]) * len(modes) and len(data["routes"]) >= 6

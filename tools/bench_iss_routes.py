@@ -15,7 +15,8 @@ alone (``--routes i``).
         [--out tools/out/bench_iss_routes.json] [--keep]
 
 ``--keep`` also writes the JSON to ``tools/results/bench_iss_routes.json`` and prints
-the README table (``--readme`` prints it from a stored JSON without running).
+the README table (``--readme`` prints it from the stored JSON without running,
+``--check`` compares it with the README).
 """
 
 from __future__ import annotations
@@ -130,17 +131,26 @@ def _count(values) -> dict:
 
 @contextlib.contextmanager
 def _recording_local_plans(log: list):
-    """Record what each local plan of the loop was (time, fresh or fallback, status, gamma).
+    """Record what each local plan of the loop was (time, fresh or fallback and why, gamma).
 
     The loop counts fallbacks but not why; this wraps the loop's local-planning step
-    for the run and restores it afterwards.
+    (and the local planner, for its solver's message) for the run and restores them.
     """
     from rattle6d.loop.local_step import LocalStep
+    from rattle6d.planning.local.planner import LocalPlanner
 
-    plan = LocalStep.plan
+    step_plan, planner_plan = LocalStep.plan, LocalPlanner.plan
+    last: list = []
 
-    def recording(self, t_s, *args, **kwargs):
-        result = plan(self, t_s, *args, **kwargs)
+    def planner_recording(self, *args, **kwargs):
+        out = planner_plan(self, *args, **kwargs)
+        last[:] = [out]
+        return out
+
+    def step_recording(self, t_s, *args, **kwargs):
+        last.clear()
+        result = step_plan(self, t_s, *args, **kwargs)
+        plan = last[0] if last else None
         log.append(
             {
                 "t_s": float(t_s),
@@ -149,15 +159,17 @@ def _recording_local_plans(log: list):
                 "gamma": float(result.gamma),
                 "solve_ms": float(result.solve_ms),
                 "deadline_misses": int(result.deadline_misses),
+                "planner_message": None if plan is None else plan.message,
+                "planner_iterations": None if plan is None else int(plan.iterations),
             }
         )
         return result
 
-    LocalStep.plan = recording
+    LocalStep.plan, LocalPlanner.plan = step_recording, planner_recording
     try:
         yield
     finally:
-        LocalStep.plan = plan
+        LocalStep.plan, LocalPlanner.plan = step_plan, planner_plan
 
 
 def _stats(values) -> dict | None:
@@ -283,6 +295,11 @@ def render(data: dict) -> str:
     return "\n".join(lines)
 
 
+def readme_block(text: str) -> str:
+    """The routes table of a README text (between its markers)."""
+    return text.split(BEGIN, 1)[1].split(END, 1)[0].strip()
+
+
 def failures(rows: list[dict]) -> list[dict]:
     """What each failed run did: route, mode, seed, status, counters, last events."""
     return [
@@ -372,10 +389,16 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=OUT)
     parser.add_argument("--keep", action="store_true", help=f"also write {RESULT}")
     parser.add_argument("--readme", action="store_true", help="print the README table and exit")
+    parser.add_argument("--check", action="store_true", help="README table == stored JSON?")
     args = parser.parse_args()
-    if args.readme:
-        print(render(json.loads(RESULT.read_text())))
-        return 0
+    if args.readme or args.check:
+        table = render(json.loads(RESULT.read_text()))
+        if args.readme:
+            print(table)
+            return 0
+        ok = readme_block((ROOT / "README.md").read_text()) == table
+        print("README table is up to date" if ok else f"README table differs from {RESULT}")
+        return 0 if ok else 1
 
     import rattle6d
     from rattle6d.world.routes import random_routes

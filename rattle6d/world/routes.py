@@ -12,7 +12,9 @@ scenario's own global planner (built by
 velocity: :meth:`~rattle6d.planning.kinorrt.KinoPlanner.state_error`, i.e. the
 robot volume at the start attitude, grown by the planner's inflation margin,
 free and inside the planner bounds. The goal is also checked with the exact
-robot parts at the goal attitude (grown by the same margin). The planner bounds
+robot parts at the goal attitude (grown by the same margin), so a robot that
+arrives turned that way is free too (the loop ends a run on the goal position
+and speed; the goal attitude is drawn and plotted, not steered to). The planner bounds
 are the bounding box of the keep-in boxes of every module on the chain from
 the start's module to the goal's, so no route is cut off by them.
 
