@@ -99,6 +99,7 @@ def run_one(job: dict) -> dict:
         "sim_time_s": s["sim_time_s"],
         "wall_s": wall,
         "setup_s": s["setup_s"],
+        "global_plan_s": getattr(res.outcome.global_plan, "solve_time_s", None),
         "loop_s": s["loop_s"],
         "real_time_factor": s["real_time_factor"],
         "deadline_misses": fb["local_plan_deadline"],
@@ -198,6 +199,7 @@ def summarise(rows: list[dict]) -> dict:
         "statuses": {s: sum(r["status"] == s for r in rows) for s in {r["status"] for r in rows}},
         "wall_s": _stats(r["wall_s"] for r in rows),
         "setup_s": _stats(r["setup_s"] for r in rows),
+        "global_plan_s": _stats(r.get("global_plan_s") for r in rows),
         "real_time_factor": _stats(r["real_time_factor"] for r in rows),
         "time_to_goal_s": _stats(r["time_to_goal_s"] for r in reached),
         "deadline_misses": sum(r["deadline_misses"] for r in rows),
@@ -242,11 +244,17 @@ def _fmt(st: dict | None, key: str = "median", digits: str = ".3g") -> str:
 def render(data: dict) -> str:
     """The README table of a stored benchmark."""
     a = data["args"]
+    load = data.get("load_average_1min")
+    shown = (
+        ""
+        if load is None
+        else f", 1-min load average {load['start']:.1f} at the start, {load['end']:.1f} at the end"
+    )
     lines = [
         f"`python tools/bench_iss_routes.py --n {a['n']} --seed {a['seed']}"
         + (f" --routes {a['routes']}" if a["routes"] else "")
         + f"` ({len(data['routes'])} routes x {len(a['modes'])} modes on {a['base']}, "
-        f"run seed {a['run_seed']}, {data['machine']}):",
+        f"run seed {a['run_seed']}, {data['machine']}{shown}):",
         "",
         "| | " + " | ".join(a["modes"]) + " |",
         "|---|" + "---|" * len(a["modes"]),
@@ -260,6 +268,13 @@ def render(data: dict) -> str:
     row(
         "wall time per run, median (p95) [s]",
         [f"{_fmt(x['wall_s'], digits='.1f')} ({_fmt(x['wall_s'], 'p95', '.1f')})" for x in s],
+    )
+    row(
+        "setup, median [s] (of which the first global plan)",
+        [
+            f"{_fmt(x['setup_s'], digits='.1f')} ({_fmt(x.get('global_plan_s'), digits='.1f')})"
+            for x in s
+        ],
     )
     row(
         "real-time factor, median (p5-p95)",
@@ -278,6 +293,10 @@ def render(data: dict) -> str:
     row(
         "local-plan deadline misses (runs with any)",
         [f"{x['deadline_misses']} ({x['runs_with_deadline_misses']})" for x in s],
+    )
+    row(
+        "local plans replaced by the global segment",
+        [f"{x['local_fallbacks']}/{x['local_plans']}" for x in s],
     )
     row(
         "rejected measurements (pooled)",
@@ -333,7 +352,10 @@ def _document(args, routes, rows, started: float) -> dict:
             "attitudes": args.attitudes,
             "jobs": args.jobs,
         },
-        "machine": f"{os.cpu_count()} cores shared with other jobs, {platform.python_version()}",
+        "machine": (
+            f"{os.cpu_count()} cores shared with other jobs, Python {platform.python_version()}"
+        ),
+        "load_average_1min": {"start": args.load_start, "end": os.getloadavg()[0]},
         "elapsed_s": time.perf_counter() - started,
         "routes": [r.to_dict() for r in routes],
         "rows": rows,
@@ -352,7 +374,8 @@ def _write(doc: dict, path: Path) -> None:
 def print_summary(doc: dict) -> None:
     for mode, s in doc["summary"].items():
         print(f"\n{mode}: {s['reached']}/{s['runs']} reached {s['statuses']}")
-        for key in ("wall_s", "setup_s", "real_time_factor", "time_to_goal_s", "nees"):
+        keys = ("wall_s", "setup_s", "global_plan_s", "real_time_factor", "time_to_goal_s", "nees")
+        for key in keys:
             st = s[key]
             if st is not None:
                 print(
@@ -404,6 +427,7 @@ def main() -> int:
     from rattle6d.world.routes import random_routes
 
     started = time.perf_counter()
+    args.load_start = os.getloadavg()[0]
     base = rattle6d.load_scenario(args.base, overrides=args.override)
     drawn = random_routes(args.n, args.seed, base, attitudes=args.attitudes)
     routes = [drawn[i] for i in parse_indices(args.routes, args.n)]
