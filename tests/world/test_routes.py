@@ -105,6 +105,27 @@ def test_endpoints_are_in_different_modules_and_free_for_the_robot_volume(base, 
             assert kp.collision.parts_distance_m(p, rotation_from_quat_xyzw(q)) > margin
 
 
+def test_uniform_attitudes_are_unit_quaternions_free_at_both_ends(base):
+    for r in random_routes(2, SEED, base, attitudes="uniform"):
+        kp = build_global_planner(route_scenario(base, r))
+        margin = kp.settings.inflation_margin_m
+        for p, q in (
+            (r.start_position_m, r.start_attitude_quat_xyzw),
+            (r.goal_position_m, r.goal_attitude_quat_xyzw),
+        ):
+            assert math.isclose(float(np.linalg.norm(q)), 1.0)
+            assert kp.collision.parts_distance_m(p, rotation_from_quat_xyzw(q)) > margin
+
+
+def test_a_route_survives_its_json_form(routes):
+    r = routes[1]
+    d = r.to_dict()
+    assert d["name"] == r.name and d["distance_m"] == r.distance_m
+    fields = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+    del fields["name"], fields["distance_m"]
+    assert type(r)(**fields) == r
+
+
 def test_route_scenario_keeps_the_base_and_passes_the_scenario_checks(base, routes):
     r = routes[0]
     s = route_scenario(base, r)
