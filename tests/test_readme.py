@@ -60,3 +60,16 @@ def test_readme_python_api_runs_as_written(tmp_path, monkeypatch):
     for name in ("summary.json", "log.npz"):
         assert (tmp_path / "runs" / "demo" / name).stat().st_size > 0
     assert abs(namespace["robot"].parameters.as_dict()["m"] - 31.368) < 1e-9
+
+
+def test_readme_iss_routes_table_matches_the_stored_benchmark():
+    import json
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    from bench_iss_routes import RESULT, readme_block, render
+
+    data = json.loads(RESULT.read_text())
+    assert readme_block((ROOT / "README.md").read_text()) == render(data)
+    modes = data["args"]["modes"]
+    assert len(data["rows"]) == len(data["routes"]) * len(modes) and len(data["routes"]) >= 6

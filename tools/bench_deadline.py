@@ -10,7 +10,7 @@ CPU time against the in-process one (copy-on-write cost). Also: the bare mechani
 for the design: a persistent forked worker (``worker``) and CasADi serialisation of
 the built solvers as a disk cache (``serialize``).
 
-    OPENBLAS_NUM_THREADS=1 PYTHONPATH=$PWD /work/venv/bin/python tools/bench_deadline.py \
+    python tools/bench_deadline.py \
         [--modes granite iss] [--sim-s 30] [--repeats 3] [--sections fork worker serialize] \
         [--out tools/out/bench_deadline.json]
 """

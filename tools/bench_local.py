@@ -9,7 +9,7 @@ estimate perturbed) are timed, with gamma = 0 and with the scenario's initial
 gamma; the information outcome is the planner's A-criterion of the plan, as a
 ratio to gamma = 0. Prints median / p95 and writes JSON.
 
-    /work/venv/bin/python tools/bench_local.py [--scenarios granite_payload iss_jpm_cargo]
+    python tools/bench_local.py [--scenarios granite_payload iss_jpm_cargo]
         [--repeats 5] [--set local_planner.warm_iteration_cap=4 ...]
         [--out tools/out/bench_local.json]
 """

@@ -10,7 +10,7 @@ with the same seed, so both see the same machine load; then the RTI runs once mo
 alone (no ipopt between its steps evicting its data from the caches). Prints wall
 and CPU (thread) time per step, median / p99, the tracking errors, and writes JSON.
 
-    /work/venv/bin/python tools/bench_nmpc.py --steps 300 [--scenario iss_jpm_cargo]
+    python tools/bench_nmpc.py --steps 300 [--scenario iss_jpm_cargo]
         [--set controller.horizon_steps=20 ...] [--out tools/out/bench_nmpc.json]
 """
 

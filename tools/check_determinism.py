@@ -9,7 +9,7 @@ differing row of each array in which another group differs from the largest one,
 the NMPC fallback counts and slowest steps (a step over the controller's time
 budget is discarded: a fallback that depends on wall time), and writes JSON.
 
-    /work/venv/bin/python tools/check_determinism.py scenarios/granite_short.toml --runs 12
+    python tools/check_determinism.py scenarios/granite_short.toml --runs 12
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ On the NLP of ``tests/deadline_problems.py`` (a fatrop-structured double integra
 4. Ctrl-C: what a SIGINT during a solve does in process (fatrop, ipopt), and during
    fatrop's endless loop.
 
-    OPENBLAS_NUM_THREADS=1 PYTHONPATH=$PWD /work/venv/bin/python tools/probe_solver_limits.py \
+    python tools/probe_solver_limits.py \
         [--out tools/out/probe_solver_limits.json]
 """
 

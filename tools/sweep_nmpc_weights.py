@@ -5,7 +5,7 @@ overridden (``controller.weights.*``), info-aware and nominal, over seeds, and
 reports the RMS / max distance of the true CM0 from the local plan it tracks
 (the plan's positions interpolated at the control times) and the fuel.
 
-    /work/venv/bin/python tools/sweep_nmpc_weights.py granite_payload --seeds 0 1 2
+    python tools/sweep_nmpc_weights.py granite_payload --seeds 0 1 2
         [--out tools/results/nmpc_weights_granite_payload.json]
 """
 
