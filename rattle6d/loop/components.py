@@ -21,6 +21,7 @@ from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
 from rattle6d.dynamics.state import rotation_from_quat_xyzw
 from rattle6d.estimation.ekf import ParameterEkf
 from rattle6d.estimation.settings import NoiseModel
+from rattle6d.loop.solver_cache import LOCAL_PLANNERS
 from rattle6d.model.limits import Limits
 from rattle6d.model.mode import ModeSpec
 from rattle6d.model.parameters import InertialParameters
@@ -182,7 +183,9 @@ def build_local_planner(
 
     Its smooth world constraints come from the global planner's world and region
     (:mod:`rattle6d.loop.world_constraints`); the information assumes the twist
-    noise of the estimator's noise model.
+    noise of the estimator's noise model. Where the process keeps built planners
+    (:func:`rattle6d.loop.solver_cache.enable_planner_cache`), one built for the
+    same settings, limits, noise and world is reused.
     """
     from rattle6d.loop.world_constraints import inflation_radius_m, local_constraints
 
@@ -194,12 +197,13 @@ def build_local_planner(
         mode.n_lin,
         inflation_radius_m(robot, mode.n_lin),
     )
-    return LocalPlanner(
+    return LOCAL_PLANNERS.planner(
         scenario.local_planner,
         mode,
         scenario.limits,
         noise.twist_std,
         cons,
+        lambda: LocalPlanner(scenario.local_planner, mode, scenario.limits, noise.twist_std, cons),
     )
 
 
