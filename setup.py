@@ -1,7 +1,7 @@
 """Build configuration beyond pyproject.toml: the top-level data folders become package data.
 
 The repository keeps ``urdf/`` and ``scenarios/`` (with ``scenarios/zones/``) at its
-top level; the wheel carries them as ``rattle6d/data/urdf`` and
+top level (campaign specs in ``scenarios/campaigns/``); the wheel carries them as ``rattle6d/data/urdf`` and
 ``rattle6d/data/scenarios`` (found at run time by ``rattle6d.resources``). The code
 packages are discovered, so a new subpackage needs no entry here.
 """
@@ -13,6 +13,7 @@ DATA_PACKAGES = {
     "rattle6d.data.urdf": ("urdf", ["*.urdf"]),
     "rattle6d.data.scenarios": ("scenarios", ["*.toml"]),
     "rattle6d.data.scenarios.zones": ("scenarios/zones", ["*.json"]),
+    "rattle6d.data.scenarios.campaigns": ("scenarios/campaigns", ["*.toml"]),
 }
 
 setup(

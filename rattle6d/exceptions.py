@@ -64,3 +64,7 @@ class OutputError(Rattle6dError):
 
 class DeadlineError(Rattle6dError):
     """A wall-time budget was not a positive number of seconds, or the platform cannot fork."""
+
+
+class CampaignError(Rattle6dError):
+    """A campaign spec is malformed, or its runs cannot be planned, stored or scheduled."""

@@ -50,6 +50,11 @@ def scenarios_dir() -> Path:
     return _shipped_folder("scenarios")
 
 
+def campaigns_dir() -> Path:
+    """Folder of the shipped campaign specs (``scenarios/campaigns``)."""
+    return scenarios_dir() / "campaigns"
+
+
 def shipped_scenario_names() -> tuple[str, ...]:
     """Names of the shipped scenarios (file stems), sorted."""
     return tuple(sorted(p.stem for p in scenarios_dir().glob(f"*{_SUFFIX}")))
@@ -105,4 +110,30 @@ def scenario_path(name_or_path: Path | str) -> Path:
         )
     raise ScenarioError(
         f"{path}: scenario file not found (give a TOML file or a shipped scenario: {names})"
+    )
+
+
+def campaign_path(name_or_path: Path | str) -> Path:
+    """The campaign spec meant by a path or by the name of a shipped campaign.
+
+    Args:
+        name_or_path: An existing file, or a shipped campaign's name with or without
+            ``.toml`` (``"granite_gamma"``).
+
+    Raises:
+        CampaignError: Neither; the message lists the shipped campaigns.
+    """
+    from rattle6d.exceptions import CampaignError
+
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    folder = campaigns_dir()
+    if len(path.parts) == 1:
+        shipped = folder / f"{path.name.removesuffix(_SUFFIX)}{_SUFFIX}"
+        if path.name and shipped.is_file():
+            return shipped
+    names = ", ".join(sorted(p.stem for p in folder.glob(f"*{_SUFFIX}"))) or "none"
+    raise CampaignError(
+        f"{path}: campaign file not found (give a TOML file or a shipped campaign: {names})"
     )
