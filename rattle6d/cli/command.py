@@ -11,6 +11,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from rattle6d.cli.campaign import add_campaign_parser
 from rattle6d.cli.compare import add_compare_parser
 from rattle6d.cli.model import add_model_parser
 from rattle6d.cli.plan import add_plan_parser
@@ -31,6 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     add_run_parser(sub)
     add_compare_parser(sub)
+    add_campaign_parser(sub)
     add_view_parser(sub)
     add_plan_parser(sub)
     add_model_parser(sub)

@@ -1,10 +1,13 @@
-"""``rattle6d compare``: info-aware against nominal over seeds, the paper's table."""
+"""``rattle6d compare``: info-aware against nominal over seeds, the paper's table.
+
+A two-mode campaign (:mod:`rattle6d.campaign`) on a Dask LocalCluster (``--jobs``
+workers) or a cluster (``--scheduler``); its rows also go to ``OUT/runs.parquet``.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from rattle6d.cli.args import add_set_option, nonnegative_int, positive_int
@@ -16,61 +19,62 @@ def add_compare_parser(sub) -> None:
     c.add_argument("scenario")
     c.add_argument("--seeds", type=positive_int, default=5)
     c.add_argument("--first-seed", type=nonnegative_int, default=0)
-    c.add_argument("--jobs", type=positive_int, default=2)
+    c.add_argument("--jobs", type=positive_int, default=2, help="local Dask workers")
+    c.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="Dask cluster")
+    c.add_argument("--resume", action="store_true", help="keep the runs OUT already holds")
     c.add_argument("--out", type=Path, default=None)
     add_set_option(c)
     c.set_defaults(func=compare_command)
 
 
-def _one_run(job: tuple[str, tuple[str, ...], int, bool, str]) -> dict:
-    import os
-
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    from rattle6d.loop import run
-    from rattle6d.scenario import load_scenario
-
-    path, overrides, seed, nominal, out = job
-    result = run(load_scenario(path, overrides), seed=seed, nominal=nominal)
-    result.write(out, figures=False)
-    return result.summary
-
-
 def compare_command(args: argparse.Namespace) -> int:
-    """K info-aware and K nominal runs in parallel processes, and the paper-style table.
+    """K info-aware and K nominal runs on Dask workers, and the paper-style table.
+
+    Writes ``compare.json`` (``scenario``, ``seeds``, ``table``, ``info_aware``,
+    ``nominal``: the runs' summaries in seed order), ``compare.png``, the runs'
+    folders ``info-<seed>`` / ``nominal-<seed>`` and ``runs.parquet``.
 
     Returns:
         0 when every run reached its goal, else 1.
     """
-    from tqdm import tqdm
-
+    from rattle6d.campaign import CampaignSpec, Mode, plan_campaign, run_campaign, summary_of
+    from rattle6d.campaign.spec import resolve_scenario
+    from rattle6d.cli.campaign_progress import CampaignProgress
     from rattle6d.files import output_folder, write_json_atomic
     from rattle6d.scenario import load_scenario
     from rattle6d.viz import plot_comparison
 
     scenario = load_scenario(args.scenario, args.set)
     out = output_folder(args.out or Path("runs") / f"{scenario.name}-compare")
-    seeds = range(args.first_seed, args.first_seed + args.seeds)
-    jobs = [
-        (
-            str(scenario.source),
-            tuple(args.set),
-            s,
-            nominal,
-            str(out / f"{'nominal' if nominal else 'info'}-{s}"),
+    seeds = tuple(range(args.first_seed, args.first_seed + args.seeds))
+    spec = CampaignSpec(
+        name=f"{scenario.name}-compare",
+        scenarios=(resolve_scenario(args.scenario),),
+        seeds=seeds,
+        modes=(Mode.INFO, Mode.NOMINAL),
+        overrides=tuple(args.set),
+    )
+    plan = plan_campaign(
+        spec, check=False, log_root=out, log_name=lambda t: f"{t.mode.value}-{t.seed}"
+    )
+    where = args.scheduler or f"LocalCluster, {args.jobs} workers"
+    progress = CampaignProgress("compare", where)
+    try:
+        outcome = run_campaign(
+            plan,
+            out,
+            scheduler=args.scheduler,
+            workers=args.jobs,
+            fresh=not args.resume,
+            progress=progress,
+            on_start=progress.start,
         )
-        for s in seeds
-        for nominal in (False, True)
-    ]
-    summaries: list = [None] * len(jobs)
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futures = {pool.submit(_one_run, job): i for i, job in enumerate(jobs)}
-        done = tqdm(total=len(jobs), unit="run", desc="compare", file=sys.stderr, disable=None)
-        for future in as_completed(futures):
-            summaries[futures[future]] = future.result()
-            done.update()
-        done.close()
-    info = [s for s, j in zip(summaries, jobs, strict=True) if not j[3]]
-    nominal = [s for s, j in zip(summaries, jobs, strict=True) if j[3]]
+    finally:
+        progress.close()
+    runs = {mode: [r for r in outcome.rows if r["mode"] == mode.value] for mode in Mode}
+    info = [s for r in runs[Mode.INFO] if (s := summary_of(r)) is not None]
+    nominal = [s for r in runs[Mode.NOMINAL] if (s := summary_of(r)) is not None]
+    broken = [r for r in outcome.rows if summary_of(r) is None]
     table = comparison_table(info, nominal)
     write_json_atomic(
         out / "compare.json",
@@ -80,15 +84,19 @@ def compare_command(args: argparse.Namespace) -> int:
             "table": table,
             "info_aware": info,
             "nominal": nominal,
+            "failed_runs": [{k: r[k] for k in ("seed", "mode", "status", "error")} for r in broken],
         },
     )
-    plot_comparison(info, nominal, out / "compare.png")
+    if info or nominal:
+        plot_comparison(info, nominal, out / "compare.png")
     print_comparison(table)
-    print(f"wrote {out}/compare.json, compare.png")
-    failed = [r for r in (*info, *nominal) if not r["reached_goal"]]
+    print(f"wrote {out}/compare.json, compare.png, runs.parquet")
+    failed = [s for s in (*info, *nominal) if not s["reached_goal"]]
+    if broken:
+        print(f"{len(broken)} of {len(plan.tasks)} runs failed", file=sys.stderr)
     if failed:
-        print(f"{len(failed)} of {len(jobs)} runs did not reach the goal", file=sys.stderr)
-    return 1 if failed else 0
+        print(f"{len(failed)} of {len(plan.tasks)} runs did not reach the goal", file=sys.stderr)
+    return 1 if failed or broken else 0
 
 
 def comparison_table(info: list[dict], nominal: list[dict]) -> dict:
