@@ -29,8 +29,13 @@ from rattle6d.exceptions import CampaignError
 
 #: Environment of the worker processes a LocalCluster starts.
 WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-#: Dask settings of the campaign (the workers' stack sampler would only add load).
-DASK_CONFIG = {"distributed.worker.profile.enabled": False}
+#: Dask settings of the campaign: a worker holds one run at a time (a worker that dies
+#: takes only its own run down, and no run waits behind another), and the workers'
+#: stack sampler, which would only add load, is off.
+DASK_CONFIG = {
+    "distributed.scheduler.worker-saturation": 1.0,
+    "distributed.worker.profile.enabled": False,
+}
 
 
 @dataclass

@@ -198,10 +198,10 @@ def plan_campaign(
                     if rid in seen:
                         raise CampaignError(
                             f"{where}: scenario {ref}, cell [{cell.label}], seed {seed}, "
-                            f"{mode.value} repeats the run of cell [{seen[rid]}] "
+                            f"{mode.value} repeats the run of {seen[rid]} "
                             "(give distinct scenarios and cells)"
                         )
-                    seen[rid] = cell.label
+                    seen[rid] = f"scenario {ref}, cell [{cell.label}]"
                     tasks.append(RunTask(rid, ref, digests[ref], overrides, cell.index, mode, seed))
     if isinstance(spec.compare_to, tuple):
         keys = {k for c in cells for k, _ in c.settings}

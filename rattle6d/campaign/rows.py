@@ -179,8 +179,9 @@ def row_fingerprint(row: dict[str, Any]) -> dict[str, Any]:
 
 
 def _exact(value: Any) -> Any:
-    if isinstance(value, float):
-        return value.hex()
+    """Floats as their exact hex text (integers too: a column may hold both)."""
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value).hex()
     if isinstance(value, dict):
         return {k: _exact(v) for k, v in value.items()}
     if isinstance(value, list | tuple):

@@ -156,7 +156,12 @@ def parse_campaign(data: dict[str, Any], source: Path) -> CampaignSpec:
         raw = [raw]
     if not isinstance(raw, list) or not raw or not all(isinstance(s, str) and s for s in raw):
         raise top.error("scenarios", "must be a non-empty list of scenario names or paths", raw)
-    scenarios = tuple(resolve_scenario(s, Path(source).parent) for s in raw)
+    scenarios = []
+    for i, ref in enumerate(raw):
+        try:
+            scenarios.append(resolve_scenario(ref, Path(source).parent))
+        except ScenarioError as err:
+            raise top.error(f"scenarios[{i}]", f"names no scenario ({err})") from None
     seeds = _seeds(top)
     modes = _modes(top)
     overrides = _overrides(top)
@@ -167,7 +172,7 @@ def parse_campaign(data: dict[str, Any], source: Path) -> CampaignSpec:
     top.finish()
     return CampaignSpec(
         name=name,
-        scenarios=scenarios,
+        scenarios=tuple(scenarios),
         seeds=seeds,
         modes=modes,
         overrides=overrides,

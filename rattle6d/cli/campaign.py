@@ -123,6 +123,8 @@ def campaign_command(args: argparse.Namespace) -> int:
         )
         raise
     progress.close()
+    if not outcome.executed and not args.quiet:
+        print(f"all {outcome.skipped} runs already recorded in {outcome.path}", file=sys.stderr)
     summary = summarize_campaign(plan, outcome.rows)
     write_json_atomic(out / "summary.json", summary)
     plot_campaign(summary, figure)
