@@ -153,6 +153,10 @@ def main() -> int:
                         "columns": sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k)),
                         "deadline_misses": row.get("fallbacks.local_plan_deadline"),
                         "nmpc_late": row.get("fallbacks.nmpc_late"),
+                        "reference_nmpc_late": ref[row["run_id"]].get("fallbacks.nmpc_late"),
+                        "reference_deadline_misses": ref[row["run_id"]].get(
+                            "fallbacks.local_plan_deadline"
+                        ),
                         "wall_time_events": [
                             e
                             for e in json.loads(row.get("events") or "[]")
@@ -169,7 +173,10 @@ def main() -> int:
         }
         print(f"{name:>18}: {len(rows) - len(differing)}/{len(rows)} rows bit-identical {statuses}")
         for d in differing:
-            print(f"    {d['scenario']} seed {d['seed']} {d['mode']}: {d['columns'][:6]}")
+            print(
+                f"    {d['scenario']} seed {d['seed']} {d['mode']}: late NMPC steps "
+                f"{d['reference_nmpc_late']} (reference) / {d['nmpc_late']}: {d['columns'][:6]}"
+            )
             for e in d["wall_time_events"]:
                 print(f"        t = {e['time_s']:.1f} s: {e['event']}")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

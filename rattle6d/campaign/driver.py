@@ -207,14 +207,19 @@ def _outcome(future, task: RunTask) -> dict[str, Any] | None:
         return future.result()
     if future.status == "cancelled":
         return None
+    from rattle6d import __version__
+
     err = future.exception()
     if isinstance(err, KilledWorker):
         why = " ".join(str(err).split())
-        return failed_row(task, RunStatus.CRASHED, f"KilledWorker: {why}", None)
-    import traceback
+        row = failed_row(task, RunStatus.CRASHED, f"KilledWorker: {why}", None)
+    else:
+        import traceback
 
-    tb = "".join(traceback.format_tb(future.traceback())) if future.traceback() else None
-    return failed_row(task, RunStatus.FAILED, f"{type(err).__name__}: {err}", tb)
+        tb = "".join(traceback.format_tb(future.traceback())) if future.traceback() else None
+        text = " ".join(str(err).split())
+        row = failed_row(task, RunStatus.FAILED, f"{type(err).__name__}: {text}", tb)
+    return {**row, "worker": None, "rattle6d_version": __version__}
 
 
 @contextmanager

@@ -188,6 +188,8 @@ def test_a_run_that_kills_its_worker_is_a_crashed_row(reference, plan, tmp_path)
             assert row["error"].startswith("KilledWorker:")
         else:
             assert row_fingerprint(row) == ref[row["run_id"]]
+    again = run_campaign(plan, tmp_path, workers=2)  # a crashed run is not re-run by itself
+    assert again.executed == 0 and again.failed == 1
 
 
 def _workers(address: str) -> list[str]:
