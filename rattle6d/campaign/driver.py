@@ -223,15 +223,20 @@ def _outcome(future, task: RunTask) -> dict[str, Any] | None:
 
 
 @contextmanager
-def dask_client(scheduler: str | None = None, workers: int | None = None, timeout_s: float = 60):
+def dask_client(
+    scheduler: str | None = None,
+    workers: int | None = None,
+    timeout_s: float = 60,
+    connect_timeout_s: float = 20,
+):
     """A Dask client: of the scheduler at ``scheduler``, else of a new LocalCluster.
 
     The LocalCluster has ``workers`` processes (default: the CPU count), one
     thread each, and :data:`WORKER_ENV` in their environment.
 
     Raises:
-        CampaignError: The scheduler cannot be reached, has no worker within
-            ``timeout_s``, or a worker runs more than one thread.
+        CampaignError: The scheduler cannot be reached within ``connect_timeout_s``,
+            has no worker within ``timeout_s``, or a worker runs more than one thread.
     """
     import dask
     from distributed import Client, LocalCluster
@@ -247,11 +252,12 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, timeou
                 dashboard_address=":0",
                 silence_logs=logging.ERROR,
                 env=WORKER_ENV,
+                preload=["rattle6d.campaign.worker"],  # its dask_setup: Ctrl-C is the driver's
             )
             client = Client(cluster)
         else:
             try:
-                client = Client(scheduler, timeout=f"{timeout_s}s")
+                client = Client(scheduler, timeout=f"{connect_timeout_s}s")
             except (OSError, TimeoutError) as err:
                 raise CampaignError(
                     f"cannot reach the Dask scheduler at {scheduler} ({err}); give "

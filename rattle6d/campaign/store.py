@@ -61,6 +61,8 @@ def read_runs(path: Path | str) -> list[dict[str, Any]]:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    if not Path(path).is_file():
+        raise CampaignError(f"{path}: no such table of runs (no run has been recorded there)")
     try:
         table = pq.read_table(path)
     except (OSError, pa.ArrowException) as err:

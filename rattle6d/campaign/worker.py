@@ -127,6 +127,19 @@ def _provenance(started_unix: float, task_s: float, cache_hit: bool) -> dict[str
     }
 
 
+def dask_setup(worker: Any = None) -> None:
+    """Worker start-up (``dask worker --preload rattle6d.campaign.worker``): Ctrl-C ignored.
+
+    A Ctrl-C at the terminal reaches every process of its group; the campaign's
+    driver handles it (records the rows, closes the cluster), so the workers it
+    started must not die of it half-way through a run.
+    """
+    import signal
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def warm_up() -> int:
     """Import the run's modules in this process (before the first run); returns the pid."""
     import rattle6d.loop.api

@@ -48,6 +48,15 @@ def positive_float(text: str) -> float:
     return value
 
 
+def scheduler_address(text: str) -> str:
+    """A Dask scheduler address, ``PROTOCOL://HOST:PORT`` (``tcp://10.0.0.5:8786``)."""
+    protocol, sep, rest = text.partition("://")
+    host, colon, port = rest.rpartition(":")
+    if not (sep and protocol and host and colon and port.isdigit()):
+        raise argparse.ArgumentTypeError(f"must look like tcp://HOST:PORT, got {text!r}")
+    return text
+
+
 def add_set_option(parser: argparse.ArgumentParser) -> None:
     """``--set section.key=value`` (repeatable): scenario overrides, validated like the file."""
     parser.add_argument(

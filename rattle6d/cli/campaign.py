@@ -7,7 +7,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from rattle6d.cli.args import add_set_option, nonnegative_int, positive_int
+from rattle6d.cli.args import add_set_option, nonnegative_int, positive_int, scheduler_address
 
 
 def add_campaign_parser(sub) -> None:
@@ -37,7 +37,13 @@ def add_campaign_parser(sub) -> None:
     )
     c.add_argument("--out", type=Path, default=None, help="folder (runs/campaign-<name>)")
     c.add_argument("--workers", type=positive_int, default=None, help="local workers (CPUs)")
-    c.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="Dask cluster")
+    c.add_argument(
+        "--scheduler",
+        type=scheduler_address,
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="run on this Dask scheduler's workers instead of a local cluster",
+    )
     c.add_argument("--fresh", action="store_true", help="forget the recorded runs")
     c.add_argument("--retry-failed", action="store_true", help="run failed runs again")
     c.add_argument("--save-runs", action="store_true", help="also write OUT/runs/<run id>/")
@@ -117,10 +123,7 @@ def campaign_command(args: argparse.Namespace) -> int:
         )
     except KeyboardInterrupt:
         progress.close()
-        print(
-            f"recorded runs are in {out}/runs.parquet; run the same command to resume",
-            file=sys.stderr,
-        )
+        print(f"{_recorded(out)}; run the same command to resume", file=sys.stderr)
         raise
     progress.close()
     if not outcome.executed and not args.quiet:
@@ -133,6 +136,15 @@ def campaign_command(args: argparse.Namespace) -> int:
     if outcome.failed:
         print(f"{outcome.failed} of {len(outcome.rows)} runs failed", file=sys.stderr)
     return 1 if outcome.failed else 0
+
+
+def _recorded(out: Path) -> str:
+    """``N runs recorded in OUT/runs.parquet`` (what an interruption left)."""
+    from rattle6d.campaign import RUNS_FILE, read_runs
+
+    path = out / RUNS_FILE
+    n = len(read_runs(path)) if path.is_file() else 0
+    return f"{n} runs recorded in {path}"
 
 
 def print_campaign(summary: dict) -> None:

@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from rattle6d.cli.args import add_set_option, nonnegative_int, positive_int
+from rattle6d.cli.args import add_set_option, nonnegative_int, positive_int, scheduler_address
 
 
 def add_compare_parser(sub) -> None:
@@ -20,7 +20,7 @@ def add_compare_parser(sub) -> None:
     c.add_argument("--seeds", type=positive_int, default=5)
     c.add_argument("--first-seed", type=nonnegative_int, default=0)
     c.add_argument("--jobs", type=positive_int, default=2, help="local Dask workers")
-    c.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="Dask cluster")
+    c.add_argument("--scheduler", type=scheduler_address, default=None, metavar="tcp://HOST:PORT")
     c.add_argument("--resume", action="store_true", help="keep the runs OUT already holds")
     c.add_argument("--out", type=Path, default=None)
     add_set_option(c)
