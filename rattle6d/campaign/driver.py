@@ -242,6 +242,7 @@ def dask_client(
     from distributed import Client, LocalCluster
 
     cluster = None
+    tracker_was_running = _resource_tracker_running()
     with dask.config.set(DASK_CONFIG):
         if scheduler is None:
             n = workers or os.cpu_count() or 1
@@ -272,6 +273,31 @@ def dask_client(
             client.close()
             if cluster is not None:
                 cluster.close()
+                if not tracker_was_running:
+                    _stop_resource_tracker()
+
+
+def _resource_tracker_running() -> bool:
+    from multiprocessing import resource_tracker
+
+    return getattr(resource_tracker._resource_tracker, "_pid", None) is not None
+
+
+def _stop_resource_tracker() -> None:
+    """Stop the helper process the cluster's worker processes started (it outlives them).
+
+    Python's multiprocessing starts one resource tracker per process on the first
+    spawned child and keeps it to the end; a campaign that started it leaves no
+    process behind.
+    """
+    from multiprocessing import resource_tracker
+
+    stop = getattr(resource_tracker._resource_tracker, "_stop", None)
+    if stop is not None:
+        try:
+            stop()
+        except (OSError, RuntimeError):
+            pass
 
 
 def _wait_for_workers(client, scheduler: str, timeout_s: float) -> None:
