@@ -100,6 +100,10 @@ def campaign(plan, workers: int, solver_cache: bool = True) -> dict:
         "task_s_mean": statistics.mean(r["task_s"] for r in rows),
         "run_wall_s_mean": statistics.mean(r["wall_time_s"] for r in rows if r.get("wall_time_s")),
         "cache_hits": sum(bool(r["solver_cache_hit"]) for r in rows),
+        # share of the workers' time spent in runs, and the CPU the runs got in it
+        "worker_busy_fraction": sum(r["task_s"] for r in rows) / (workers * wall),
+        "worker_cpu_fraction": sum(r["task_cpu_s"] for r in rows) / (workers * wall),
+        "cpu_s_per_run": statistics.mean(r["task_cpu_s"] for r in rows),
     }
 
 
@@ -146,6 +150,7 @@ def main() -> int:
     cache_gain = [
         n / c for n, c in zip(walls["campaign-1-nocache"], walls["campaign-1"], strict=True)
     ]
+    campaigns = [k for k in variants if k != "direct"]
     summary = {
         "scenario": args.scenario,
         "overrides": args.set,
@@ -158,6 +163,14 @@ def main() -> int:
         "overhead_in_worker_pct": stats(in_worker),
         "setup_s_per_run": {k: stats([r["setup_s_mean"] for r in v]) for k, v in results.items()},
         "throughput_gain_of_solver_cache": stats(cache_gain),
+        "worker_busy_fraction": {
+            k: stats([r["worker_busy_fraction"] for r in results[k]]) for k in campaigns
+        },
+        "worker_cpu_fraction": {
+            k: stats([r["worker_cpu_fraction"] for r in results[k]]) for k in campaigns
+        },
+        "cpu_s_per_run": {k: stats([r["cpu_s_per_run"] for r in results[k]]) for k in campaigns},
+        "load_average_1min": stats([r["load_before"] for v in results.values() for r in v]),
         "cluster_start_stop_s": stats(
             [r["cluster_start_stop_s"] for k in variants if k != "direct" for r in results[k]]
         ),
@@ -175,6 +188,11 @@ def main() -> int:
         print(f"  {key:>34}: {s['median']:.3f} ({s['min']:.3f}..{s['max']:.3f})")
     for k, s in summary["setup_s_per_run"].items():
         print(f"  {'setup per run ' + k:>34}: {s['median']:.3f} s ({s['min']:.3f}..{s['max']:.3f})")
+    for key in ("worker_busy_fraction", "worker_cpu_fraction", "cpu_s_per_run"):
+        for k, s in summary[key].items():
+            print(f"  {key + ' ' + k:>34}: {s['median']:.3f} ({s['min']:.3f}..{s['max']:.3f})")
+    s = summary["load_average_1min"]
+    print(f"  {'load average (1 min)':>34}: {s['median']:.1f} ({s['min']:.1f}..{s['max']:.1f})")
     for k, s in summary["runs_per_min"].items():
         print(f"  {'runs/min ' + k:>34}: {s['median']:.1f} ({s['min']:.1f}..{s['max']:.1f})")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

@@ -41,6 +41,7 @@ PROVENANCE_COLUMNS = (
     "worker_pid",
     "started_unix",
     "task_s",
+    "task_cpu_s",
     "solver_cache_hit",
     "blas_threads",
     "rattle6d_version",

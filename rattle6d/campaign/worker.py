@@ -49,7 +49,7 @@ def execute_run(
         The row: ``run_id``, status, error, every summary figure, provenance.
     """
     with _ONE_RUN:
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), _cpu_s()
         started = time.time()
         _setup_process(solver_cache)
         hits_before = _cache_hits()
@@ -67,7 +67,14 @@ def execute_run(
                 task, RunStatus.FAILED, f"{type(err).__name__}: {text}", traceback.format_exc()
             )
         row.update(_provenance(started, time.perf_counter() - t0, _cache_hits() > hits_before))
+        row["task_cpu_s"] = _cpu_s() - cpu0
         return row
+
+
+def _cpu_s() -> float:
+    """CPU time of this process and its reaped children (the forked solves) [s]."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def _scenario(task: RunTask):
