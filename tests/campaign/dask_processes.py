@@ -15,6 +15,7 @@ ROOT = HERE.parents[1]
 DASK = Path(sys.executable).with_name("dask")
 SCHEDULER_ARGS = ("scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard")
 WORKER_ARGS = ("--nthreads", "1", "--no-nanny", "--no-dashboard", "--host", "127.0.0.1")
+WORKER_ARGS += ("--preload", "rattle6d.campaign.worker")  # Ctrl-C is the driver's
 
 
 class DaskProcesses:
