@@ -280,11 +280,11 @@ def check_scenario(s: Scenario, source: Path) -> None:
         )
     _check_robot_at_endpoints(s, source)
     steps = s.simulator.rate_hz / s.controller.rate_hz
-    if not (steps >= 1 and abs(steps - round(steps)) < 1e-9):
+    if not (1 <= steps <= 1e6 and abs(steps - round(steps)) < 1e-9):
         raise ScenarioError(
             f"{source}: controller.rate_hz must divide simulator.rate_hz = "
             f"{s.simulator.rate_hz:g} Hz (a whole number of simulator steps per control "
-            f"period), got {s.controller.rate_hz:g}"
+            f"period, at most 1e6), got {s.controller.rate_hz:g}"
         )
     if s.local_planner.replan_period_s < s.controller.period_s:
         raise ScenarioError(

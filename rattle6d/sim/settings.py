@@ -126,10 +126,11 @@ class SimulatorSettings(Settings):
     def check(self) -> None:
         """The sensor rate divides the internal rate; the servo is slower than it."""
         ratio = self.rate_hz / self.sensors.rate_hz
-        if not (ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
+        if not (1 <= ratio <= 1e6 and abs(ratio - round(ratio)) < 1e-9):
             raise SettingsError(
                 "rate_hz",
-                f"must be an integer multiple of the sensor rate ({self.sensors.rate_hz:g} Hz)",
+                "must be an integer multiple (1 to 1e6) of the sensor rate "
+                f"({self.sensors.rate_hz:g} Hz)",
                 self.rate_hz,
             )
         freq = self.arm_servo_frequency_hz

@@ -319,3 +319,16 @@ def test_missing_section_and_bad_toml(tmp_path):
         load_scenario(write(tmp_path, "mode = ", "bad.toml"))
     with pytest.raises(ScenarioError, match="scenario file not found"):
         load_scenario(tmp_path / "none.toml")
+
+
+@pytest.mark.parametrize(
+    "override, key",
+    [
+        ("simulator.sensors.rate_hz=2.2e-309", "simulator.rate_hz"),
+        ("controller.rate_hz=2.2e-309", "controller.rate_hz"),
+    ],
+)
+def test_a_vanishing_rate_is_one_clear_error(override, key):
+    """A subnormal rate makes the step ratio infinite: refused, not an OverflowError."""
+    with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
+        load_scenario("granite_short", [override])
