@@ -13,6 +13,7 @@ from typing import Any
 
 from rattle6d.model.mode import ModeSpec
 from rattle6d.model.spec import URDF_DIR, RobotSpec
+from rattle6d.resources import scenarios_dir
 from rattle6d.scenario._table import Table
 from rattle6d.world.clutter import generate_obstacles
 from rattle6d.world.endpoints import Goal, StartState
@@ -299,9 +300,15 @@ def read_world(t: Table, mode: ModeSpec, source: Path, start, goal) -> World:
             "zone_files", "must be a list of paths (relative to the scenario file)", files
         )
     for i, rel in enumerate(files):
-        path = (source.parent / rel).resolve()
-        if not path.is_file():
-            raise t.error(f"zone_files[{i}]", f"names no file (resolved to {path})", rel)
+        # The scenario's own folder first, then the shipped NASA zone files.
+        candidates = [(source.parent / rel).resolve(), (scenarios_dir() / rel).resolve()]
+        path = next((c for c in candidates if c.is_file()), None)
+        if path is None:
+            raise t.error(
+                f"zone_files[{i}]",
+                f"names no file (looked for {candidates[0]} and {candidates[1]})",
+                rel,
+            )
         zf = load_zone_file(path)
         (keep_in if zf.safe else keep_out).extend(zf.boxes)
     if not keep_in:

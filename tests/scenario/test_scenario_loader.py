@@ -332,3 +332,15 @@ def test_a_vanishing_rate_is_one_clear_error(override, key):
     """A subnormal rate makes the step ratio infinite: refused, not an OverflowError."""
     with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
         load_scenario("granite_short", [override])
+
+
+def test_a_copied_iss_scenario_finds_the_shipped_nasa_zones(tmp_path):
+    """A scenario copied elsewhere keeps `zones/...`: the shipped zone files are found."""
+    from rattle6d.resources import scenarios_dir
+
+    copy = tmp_path / "my_route.toml"
+    copy.write_text((scenarios_dir() / "iss_jpm_cargo.toml").read_text())
+    shipped = load_scenario("iss_jpm_cargo")
+    mine = load_scenario(copy)
+    assert len(mine.world.keep_in) == len(shipped.world.keep_in) > 10
+    assert mine.world.keep_out == shipped.world.keep_out
