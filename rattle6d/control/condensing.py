@@ -81,6 +81,11 @@ class Condenser:
         self._j = np.zeros((n, ndx, n * nu))
         self._diag = np.arange(n * nu)
 
+    @property
+    def sensitivities(self) -> np.ndarray:
+        """``S`` of the last call (N, ndx, N nu): see :func:`prediction_matrix`."""
+        return self._s
+
     def __call__(self, a, b, e, r, du_ref) -> tuple[np.ndarray, np.ndarray]:
         """``(H, g)`` as :func:`condense` with this object's weights."""
         n, ndx, nu = b.shape

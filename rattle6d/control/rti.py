@@ -8,7 +8,9 @@ horizon (``NmpcControl`` of its Algorithm 1) by one SQP iteration (Diehl's RTI):
    residuals of all stages in ONE call of a Function built once
    (``stage.mapaccum(N)`` + ``residual.map(N)``, optionally compiled C);
 2. condense into ``min 1/2 du' H du + g' du`` s.t. ``-u_max - u_bar <= du <= u_max -
-   u_bar`` (:mod:`rattle6d.control.condensing`);
+   u_bar`` (:mod:`rattle6d.control.condensing`) and, per stage, the speed limit
+   linearised along the predicted velocity ``v_k``: ``n_k' (v_k + S_k du) <= v_max``
+   with ``n_k = v_k / |v_k|`` (:func:`speed_rows`);
 3. solve it with ProxQP's dense backend (box constraints, warm-started from the
    shifted box duals, iteration cap) and apply ``u_bar_0 + du_0``. ProxQP is its
    baseline build (:mod:`rattle6d.control.proxqp_build`): the AVX-512 one gives
@@ -35,6 +37,34 @@ _QP_STATUS = {
     proxqp.QPSolverOutput.PROXQP_SOLVED: ControlStatus.SOLVED,
     proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE: ControlStatus.INFEASIBLE,
 }
+
+
+def speed_rows(
+    v_pred: np.ndarray, s_vel: np.ndarray, v_max: float, v0: float, dv_per_stage: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rows ``C du <= u`` of the linearised speed limit of every stage.
+
+    Args:
+        v_pred: Predicted velocities of stages 1..N at ``du = 0`` (N, n).
+        s_vel: Their sensitivities to the stacked input deviation (N, n, N nu).
+        v_max: Speed limit [m/s].
+        v0: Speed now [m/s].
+        dv_per_stage: Speed the acceleration limit removes per stage [m/s].
+
+    Returns:
+        ``(C (N, N nu), u (N,))``; a stage whose predicted velocity is ~0 gets a zero
+        row (the limit holds with margin there). A stage the robot cannot have
+        slowed down by (already faster than the limit) is bounded by the speed it can
+        reach instead, so the QP stays feasible.
+    """
+    speed = np.linalg.norm(v_pred, axis=1)
+    direction = np.divide(
+        v_pred, speed[:, None], out=np.zeros_like(v_pred), where=speed[:, None] > 1e-9
+    )
+    c = np.einsum("kn,knz->kz", direction, s_vel)
+    stages = np.arange(1, speed.size + 1)
+    bound = np.maximum(v_max, v0 - stages * dv_per_stage)
+    return c, bound - speed
 
 
 class RtiController(TrackingController):
@@ -94,14 +124,20 @@ class RtiController(TrackingController):
         self._r_tiled = np.tile(self.r_diag, n)
         self.condenser = Condenser(n, d.ndx, d.nu, self._q_sqrt, self._r_tiled)
         nz = n * d.nu
-        self.qp = proxqp.dense.QP(nz, 0, 0, True)
+        mode = dynamics.mode
+        shift = mode.nx - mode.ndx  # the quaternion's extra coordinate precedes v
+        self._v_state = mode.velocity
+        self._v_tangent = slice(mode.velocity.start - shift, mode.velocity.stop - shift)
+        self._n_in = n if self.settings.speed_limit else 0
+        self._dv_stage = 0.5 * self.limits.accel_mps2 * self.settings.dt_s
+        self.qp = proxqp.dense.QP(nz, 0, self._n_in, True)
         self.qp.settings.max_iter = self.settings.max_qp_iterations
         self.qp.settings.max_iter_in = self.settings.max_qp_iterations
         self.qp.settings.eps_abs = self.settings.qp_eps_abs
         self.qp.settings.eps_rel = 0.0
         self.qp.settings.verbose = False
         self._qp_ready = False
-        self._z = np.zeros(nz)
+        self._z = np.zeros(self._n_in + nz)
 
     def reset(self) -> None:
         """Forget the warm start (inputs and QP duals) and the statistics."""
@@ -132,29 +168,47 @@ class RtiController(TrackingController):
         )
 
     def build_qp(self, x0, x_ref, u_ref, theta, u_guess):
-        """The condensed QP ``(H, g, lb, ub)`` around the rollout of ``u_guess``."""
+        """The condensed QP ``(H, g, lb, ub, C, u)`` around the rollout of ``u_guess``.
+
+        ``C du <= u`` are the speed rows (:func:`speed_rows`; ``None`` when off).
+        """
         xs, a, b, r, e = self.linearisation(x0, u_guess, x_ref, theta)
         h, g = self.condenser(a, b, e, r, np.ravel(u_guess - u_ref))
         lb = np.ravel(-self.u_max - u_guess)
         ub = np.ravel(self.u_max - u_guess)
-        return xs, h, g, lb, ub
+        c = upper = None
+        if self._n_in:
+            c, upper = speed_rows(
+                xs[1:, self._v_state],
+                self.condenser.sensitivities[:, self._v_tangent, :],
+                self.limits.velocity_mps,
+                float(np.linalg.norm(np.asarray(x0)[self._v_state])),
+                self._dv_stage,
+            )
+        return xs, h, g, lb, ub, c, upper
 
     def _solve(self, x0, x_ref, u_ref, theta, u_guess) -> Solution:
-        xs, h, g, lb, ub = self.build_qp(x0, x_ref, u_ref, theta, u_guess)
+        xs, h, g, lb, ub, c, upper = self.build_qp(x0, x_ref, u_ref, theta, u_guess)
+        lower = None if c is None else np.full(upper.shape, -1e20)
         if not (np.isfinite(h).all() and np.isfinite(g).all()):
             self._z[:] = 0.0
             return Solution(ControlStatus.NON_FINITE_OUTPUT, None, None, 0)
         qp = self.qp
         if not self._qp_ready:
             qp.settings.initial_guess = proxqp.InitialGuess.NO_INITIAL_GUESS
-            qp.init(h, g, None, None, None, None, None, l_box=lb, u_box=ub)
+            qp.init(h, g, None, None, c, lower, upper, l_box=lb, u_box=ub)
             self._qp_ready = True
         else:
-            qp.update(H=h, g=g, l_box=lb, u_box=ub, update_preconditioner=False)
+            qp.update(
+                H=h, g=g, C=c, l=lower, u=upper, l_box=lb, u_box=ub, update_preconditioner=False
+            )
             qp.settings.initial_guess = proxqp.InitialGuess.WARM_START
             qp.results.x[:] = 0.0  # the shifted solution is already in u_guess
             nu = self.dynamics.nu
-            qp.results.z[:] = np.concatenate([self._z[nu:], self._z[-nu:]])
+            z, m = self._z, self._n_in  # inequality duals (one per stage), then box duals
+            qp.results.z[:] = np.concatenate(
+                [z[1:m], z[m - 1 : m], z[m + nu :], z[-nu:]] if m else [z[nu:], z[-nu:]]
+            )
         qp.solve()
         info = qp.results.info
         status = _QP_STATUS.get(info.status, ControlStatus.SOLVER_FAILED)
@@ -178,11 +232,12 @@ class RtiController(TrackingController):
         """
         x0, x_ref, u_ref, theta = self._as_arrays(x0, x_ref, u_ref, theta)
         u = np.clip(u_ref if u_guess is None else u_guess, -self.u_max, self.u_max)
-        qp = proxqp.dense.QP(self.n * self.dynamics.nu, 0, 0, True)
+        qp = proxqp.dense.QP(self.n * self.dynamics.nu, 0, self._n_in, True)
         qp.settings.eps_abs, qp.settings.eps_rel, qp.settings.max_iter = 1e-12, 0.0, 1000
         for it in range(1, max_iterations + 1):  # noqa: B007 (returned)
-            _, h, g, lb, ub = self.build_qp(x0, x_ref, u_ref, theta, u)
-            qp.init(h, g, None, None, None, None, None, l_box=lb, u_box=ub)
+            _, h, g, lb, ub, c, upper = self.build_qp(x0, x_ref, u_ref, theta, u)
+            lower = None if c is None else np.full(upper.shape, -1e20)
+            qp.init(h, g, None, None, c, lower, upper, l_box=lb, u_box=ub)
             qp.solve()
             du = np.array(qp.results.x).reshape(u.shape)
             u = u + du

@@ -35,6 +35,11 @@ class NmpcSettings(Settings):
             without a compiler the CasADi virtual machine is used.
         single_blas_thread: Hold OpenBLAS to one thread during each step; its previous
             setting is restored.
+        speed_limit: Keep the predicted speed of every stage at or below
+            ``limits.velocity_mps`` (one linearised row per stage: the predicted
+            velocity's direction times the velocity, paper eq. (opt)'s state bound);
+            a stage already faster than the limit may exceed it by what the
+            acceleration limit cannot remove by then. Off: only the wrench is bounded.
     """
 
     rate_hz: float = setting(10.0, gt=0.0, le=1000.0)
@@ -49,6 +54,7 @@ class NmpcSettings(Settings):
     braking_rate_radps: float = setting(0.02, gt=0.0)
     compile: bool = setting(True)
     single_blas_thread: bool = setting(True)
+    speed_limit: bool = setting(True)
 
     @property
     def period_s(self) -> float:

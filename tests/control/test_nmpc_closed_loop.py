@@ -11,7 +11,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from nmpc_helpers import LIMITS, STIFF, biased, rest_state, rest_to_rest_reference, theta_of, window
+from nmpc_helpers import (
+    LIMITS,
+    SHORT,
+    STIFF,
+    biased,
+    rest_state,
+    rest_to_rest_reference,
+    theta_of,
+    window,
+)
 
 from rattle6d.control import NmpcSettings, RtiController
 from rattle6d.sim import TruthSimulator
@@ -105,3 +114,35 @@ def test_parameter_update_mid_run_without_rebuild(granite_robot, dynamics, track
     assert np.linalg.norm(errors_upd[switch + 10 :, :2], axis=1).max() < BOUNDS[mode][0]
     # Up to the switch both runs are the same (to rounding: threaded BLAS sums in any order).
     np.testing.assert_allclose(errors_upd[:switch], errors_fix[:switch], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("speed_limit", [True, False])
+def test_a_reference_faster_than_the_limit_is_flown_at_the_limit(
+    speed_limit, dynamics, tracking_models
+):
+    """A reference running away at twice the speed limit: with the limit in the QP the
+    plant's speed stays at the limit (the wrench alone would let it exceed it)."""
+    import dataclasses
+
+    dyn = dynamics["iss"]
+    theta = np.array([15.27, 0.0, 0.0, 0.0, 0.3, 0.35, 0.28, 0.0, 0.0, 0.0])
+    limits = dataclasses.replace(LIMITS, velocity_mps=0.05)
+    settings = dataclasses.replace(SHORT, speed_limit=speed_limit)
+    ctl = RtiController(dyn, settings, limits, tracking_models["iss"])
+    x = np.r_[0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0.0]
+    n, dt = settings.horizon_steps, settings.dt_s
+    peak = 0.0
+    for step in range(150):
+        t = step * dt + dt * np.arange(n + 1)
+        x_ref = np.zeros((n + 1, dyn.nx))
+        x_ref[:, 0] = 2 * limits.velocity_mps * t  # 0.1 m/s along x
+        x_ref[:, 6] = 1.0
+        x_ref[:, 7] = 2 * limits.velocity_mps
+        out = ctl.step(x, x_ref, np.zeros((n, dyn.nu)), theta)
+        x = dyn.step_numeric(x, out.u_body, theta, dt)
+        peak = max(peak, float(np.linalg.norm(x[dyn.mode.velocity])))
+    if speed_limit:
+        assert peak <= 1.01 * limits.velocity_mps
+        assert peak >= 0.98 * limits.velocity_mps  # it does run at the limit
+    else:
+        assert peak > 1.5 * limits.velocity_mps

@@ -66,7 +66,7 @@ def test_condensed_gradient_is_the_true_cost_gradient(mode, dynamics, tracking_m
             total += 0.5 * np.sum(ctl.q_stage[k] * r**2)
         return total
 
-    _, h, g, lb, ub = ctl.build_qp(x0, x_ref, u_ref, theta, u_guess)
+    _, h, g, lb, ub, _, _ = ctl.build_qp(x0, x_ref, u_ref, theta, u_guess)
     eps = 1e-6
     basis = np.eye(n * nu)
     u0 = u_guess.ravel()
@@ -139,3 +139,24 @@ def test_vm_and_compiled_stage_functions_agree(dynamics, tracking_models):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-12, atol=1e-14)
     for a, b in zip(compiled.residual(x0, x_ref[1]), vm.residual(x0, x_ref[1]), strict=True):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("mode", ["iss", "granite"])
+def test_speed_rows_are_the_first_order_speed_of_each_stage(mode, dynamics, tracking_models):
+    """``C du + |v_k|`` is the speed of stage k after ``du``, to first order (FD)."""
+    dyn = dynamics[mode]
+    ctl = RtiController(dyn, SHORT, LIMITS, tracking_models[mode])
+    theta, x0, x_ref, u_ref, u_guess = _problem(dyn, seed=3)
+    xs, _, _, _, _, c, upper = ctl.build_qp(x0, x_ref, u_ref, theta, u_guess)
+    vel = dyn.mode.velocity
+    speed = np.linalg.norm(xs[1:, vel], axis=1)
+    assert c.shape == (SHORT.horizon_steps, u_guess.size)
+    # The bound is the limit (the start is slower than it) minus the predicted speed.
+    assert np.linalg.norm(x0[vel]) < LIMITS.velocity_mps
+    np.testing.assert_allclose(upper, LIMITS.velocity_mps - speed)
+    du = 1e-6 * np.random.default_rng(0).normal(size=u_guess.size)
+    x, moved = x0, []
+    for u in (u_guess.ravel() + du).reshape(u_guess.shape):
+        x = dyn.step_numeric(x, u, theta, DT)
+        moved.append(np.linalg.norm(x[vel]))
+    np.testing.assert_allclose(speed + c @ du, moved, atol=1e-11)
