@@ -105,15 +105,16 @@ def posterior_crlb(
     Returns:
         The bound on the covariance of ``eta`` (``p x p``).
     """
-    from rattle6d.estimation.ekf import ParameterEkf
+    from rattle6d.estimation.ekf_core import EkfCore
 
-    ekf = ParameterEkf(mode, prior, settings, noise)
+    ekf = EkfCore(mode, prior, settings, noise)  # rigid body: no arm modes
     eta_true = ekf.coordinates.from_parameters(truth)
     twists = np.asarray(twists, dtype=float)
-    ekf.update(twists[0])
+    limit = None if noise.wrench_limit is None else np.asarray(noise.wrench_limit, dtype=float)
+    ekf.correct(twists[0])
     for k, (u, dt) in enumerate(zip(np.asarray(wrenches, dtype=float), dts, strict=True)):
         ekf.z[: ekf.nv] = twists[k]
         ekf.z[ekf.nv :] = eta_true
-        ekf.predict(u, float(dt))
-        ekf.update(ekf.twist.copy())  # zero innovation: covariance update only
+        ekf.propagate(u if limit is None else np.clip(u, -limit, limit), float(dt))
+        ekf.correct(ekf.twist.copy())  # zero innovation: covariance update only
     return ekf.parameter_covariance.copy()

@@ -1,31 +1,40 @@
 r"""Online EKF on the composite body's inertial parameters (paper, "Online Parameter Estimation").
 
-Design (why this measurement model). The filter state is the body twist *and*
-the parameters, :math:`z = [\nu, \eta]`, with the random-walk parameter model
-:math:`\eta_{k+1} = \eta_k + w_\eta` and the discrete rigid-body dynamics
-:math:`\nu_{k+1} = \phi(\nu_k, u_k, \eta_k) + w_\nu`
-(:mod:`~rattle6d.estimation.twist_model`, RK4, paper eq. (1)); the measurement
-is the localization twist, :math:`y_k = \nu_k + n_k`, which is linear. This is
-the "symbolic dynamics Jacobians" option, chosen over the regressor
-form :math:`w = Y(\nu, \dot\nu)\pi` because the latter needs accelerations,
-i.e. differences of noisy twists: the regressor then holds noise
-(errors-in-variables, a biased estimate) and consecutive equations share noise
-(correlated residuals, an over-confident covariance). Filtering the twist as a
-state avoids both: the noise enters only where it is, and actuator noise is
-process noise :math:`Q_\nu = B \Sigma_u B^T \tau_c / \Delta t` on the twist.
+Design (why this measurement model). The filter state is the body twist, the
+parameters and (with a flexible arm) the arm-servo modes,
+:math:`z = [\nu, \eta, x]`, with the random-walk parameter model
+:math:`\eta_{k+1} = \eta_k + w_\eta`, the discrete rigid-body dynamics of the
+composite body :math:`\nu_{k+1} = \phi(\nu_k, \bar u_k, \eta_k) + w_\nu`
+(:mod:`~rattle6d.estimation.twist_model`, RK4, paper eq. (1)) under the mean
+applied wrench (:mod:`~rattle6d.estimation.actuation`), and the linear arm modes
+:math:`x_{k+1} = \Phi x_k + \dots` driven by the same wrench
+(:mod:`~rattle6d.estimation.arm_modes`); the measurement is the localization
+twist of the robot body, :math:`y_k = \nu_k + C x_k + n_k`, which is linear. This
+is the "symbolic dynamics Jacobians" option, chosen over the regressor form
+:math:`w = Y(\nu, \dot\nu)\pi` because the latter needs accelerations, i.e.
+differences of noisy twists: the regressor then holds noise (errors-in-variables,
+a biased estimate) and consecutive equations share noise (correlated residuals,
+an over-confident covariance). Actuator noise, white per actuator period, is
+process noise on the twist and the modes jointly.
 
 Physical consistency. :math:`\eta` are the unconstrained coordinates of
 :mod:`~rattle6d.estimation.coordinates` (log-mass, CoM, Cholesky factor of the
 CoM second moments; planar: log m, cx, cy, log Izz): every value is a real body,
 so no reset is ever needed.
 
+Consistency. The coordinates are strongly nonlinear over a wide prior, so the
+filter keeps its recent history and filters it again linearised at the newest
+estimate when the estimate has moved far (:mod:`~rattle6d.estimation.relinearisation`);
+a windowed NIS test (:mod:`~rattle6d.estimation.consistency`) re-opens the
+parameter covariance, as a payload change does, when the innovations stay too
+large for the covariance (a wrong, over-confident prior).
+
 Robustness. A missing or non-finite measurement skips the update; an innovation
 with NIS above the chi-square gate is rejected and counted (after
 ``max_consecutive_rejections`` in a row the twist alone is re-synchronised to
 the measurement); the covariance is updated in Joseph form, symmetrised, and
 repaired by eigenvalue clipping if it stops being positive definite. Nothing
-here raises in the loop; :meth:`ParameterEkf.reinflate` re-opens the parameter
-covariance when the payload is known to have changed.
+here raises in the loop.
 
 Loop usage (the command may change between two samples: predict in pieces)::
 
@@ -39,30 +48,36 @@ Loop usage (the command may change between two samples: predict in pieces)::
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import chi2
 
-from rattle6d.estimation.coordinates import ParameterCoordinates
+from rattle6d.estimation.arm_modes import ArmModes
+from rattle6d.estimation.consistency import NisWindow
+from rattle6d.estimation.ekf_core import EkfCore
 from rattle6d.estimation.estimate import EkfCounters, Estimate, UpdateReport
-from rattle6d.estimation.settings import EkfSettings, NoiseModel, resolved_std
-from rattle6d.estimation.twist_model import TwistModel
-from rattle6d.exceptions import EstimationError
-from rattle6d.model.mode import ModeSpec, mode_spec
+from rattle6d.estimation.relinearisation import History
+from rattle6d.estimation.settings import EkfSettings, NoiseModel
+from rattle6d.model.mode import ModeSpec
 from rattle6d.model.parameters import InertialParameters
 
-#: Updates between two full positive-definiteness checks (Cholesky) of P.
-FULL_CHECK_EVERY = 16
-#: Smallest eigenvalue kept when a covariance is repaired (relative to the largest).
-REPAIR_FLOOR = 1e-14
+__all__ = ["EkfCounters", "Estimate", "ParameterEkf", "UpdateReport"]
+
+#: The arm modes follow the estimate once the payload mass is known to this
+#: fraction (before, the payload is the prior's: a payload from a wide estimate,
+#: the difference of two close bodies, is far off, and so would the modes be).
+PAYLOAD_KNOWN = 0.1
+#: A relinearisation has converged when its last pass moved the estimate by less
+#: than this Mahalanobis distance squared (a tenth of a standard deviation).
+CONVERGED = 1e-2
 
 
-class ParameterEkf:
-    """EKF on ``[twist, eta]``; see the module docstring for the model.
+class ParameterEkf(EkfCore):
+    """EKF on ``[twist, eta, arm modes]``; see the module docstring for the model.
 
     Args:
         mode: The mode (:class:`~rattle6d.model.mode.ModeSpec` or its name).
         prior: Initial estimate of the body (also holds the parameters not estimated).
         settings: Filter settings.
         noise: What the filter assumes about its sensor and actuators.
+        arm: The arm-servo modes, or none (a rigid body).
     """
 
     def __init__(
@@ -71,92 +86,36 @@ class ParameterEkf:
         prior: InertialParameters,
         settings: EkfSettings,
         noise: NoiseModel,
+        arm: ArmModes | None = None,
     ):
-        mode = mode_spec(mode)
-        self.settings = s = settings
-        self.noise = n = noise
-        estimated = s.parameters or mode.default_estimated
-        self.coordinates = ParameterCoordinates(mode, estimated, prior)
-        self.model = TwistModel(self.coordinates)
-        self.mode = mode
-        self.nv, self.np_ = self.model.nv, self.coordinates.size
-        self.n = self.nv + self.np_
-        self.names = self.coordinates.names
-        prior_std, walk = resolved_std(s, prior, self.names)
-        self.prior_covariance = self.coordinates.covariance_from_named_std(prior, prior_std)
-        self.walk_rate = self.coordinates.covariance_from_named_std(prior, walk)
-        self.meas_var = mode.axis_values(*n.twist_std) ** 2
-        self.R = np.diag(self.meas_var)
-        self.wrench_var = mode.axis_values(*n.wrench_std) ** 2
-        self.twist_density_var = mode.axis_values(*s.twist_noise_density) ** 2
-        self.gate = s.chi2_gate if s.chi2_gate is not None else float(chi2.ppf(0.999, self.nv))
-        self._prior_eta = self.coordinates.from_parameters(prior)
-        self._limit = None
-        if n.wrench_limit is not None:
-            self._limit = np.asarray(n.wrench_limit, dtype=float).ravel()
-            if self._limit.shape[0] != self.nv or np.any(~(self._limit > 0)):
-                raise EstimationError(
-                    f"EKF wrench_limit must hold {self.nv} positive bounds, got {n.wrench_limit}"
-                )
-        self._setup_buffers()
+        self._history, self._window = None, None
+        super().__init__(mode, prior, settings, noise, arm)
+        s = settings
+        if s.relinearisation_threshold is not None:
+            self._history = History(
+                s.relinearisation_threshold,
+                s.relinearisation_window_s,
+                np.sqrt(np.diag(self.prior_covariance)),
+            )
+        if s.consistency_window_s is not None:
+            self._window = NisWindow(
+                s.consistency_window_s, self.nv, s.consistency_false_alarm, self.gate
+            )
         self.reset(prior)
 
-    def _setup_buffers(self) -> None:
-        nv, np_ = self.nv, self.np_
-        self._in = [np.zeros(nv), np.zeros(nv), np.zeros(np_), np.zeros(1)]
-        self._out = [np.zeros(nv), np.zeros(nv * nv), np.zeros(nv * nv), np.zeros(nv * np_)]
-        self._f = np.eye(self.nv + np_)  # transition matrix, blocks rewritten each step
-        self._ikh = np.eye(self.nv + np_)  # I - K H, first nv columns rewritten each update
-        self._checks = 0
-        self._buf, self._eval = self.model.jacobians_fn.buffer()
-        for k, a in enumerate(self._in):
-            self._buf.set_arg(k, memoryview(a))
-        for k, a in enumerate(self._out):
-            self._buf.set_res(k, memoryview(a))
-
-    # ---- state ---------------------------------------------------------------------------
     def reset(self, prior: InertialParameters | None = None, time_s: float = 0.0) -> None:
         """Restart from a prior body (default: the construction prior); twist unknown."""
-        eta = self._prior_eta if prior is None else self.coordinates.from_parameters(prior)
-        self.z = np.concatenate([np.zeros(self.nv), eta])
-        self.P = np.zeros((self.n, self.n))
-        self.P[: self.nv, : self.nv] = self.R
-        self.P[self.nv :, self.nv :] = self.prior_covariance
-        self.time_s = float(time_s)
-        self.initialised = False
-        self.counters = EkfCounters()
-        self._u_lag = np.zeros(self.nv)
-        self._rejections = 0
-        nan = np.full(self.nv, np.nan)
-        self.last_report = UpdateReport("missing", nan, float("nan"), self.gate)
+        self.reset_state(prior, time_s)
+        self._failed_windows = 0
+        self._restart_history()
 
-    @property
-    def eta(self) -> np.ndarray:
-        """Parameter coordinates."""
-        return self.z[self.nv :]
-
-    @property
-    def twist(self) -> np.ndarray:
-        """Filtered body twist."""
-        return self.z[: self.nv]
-
-    @property
-    def parameter_covariance(self) -> np.ndarray:
-        """Covariance of ``eta``."""
-        return self.P[self.nv :, self.nv :]
+    def _restart_history(self) -> None:
+        if self._history is not None:
+            self._history.restart(self._state(), self.eta)
+        if self._window is not None:
+            self._window.clear(self.time_s)
 
     # ---- filter ----------------------------------------------------------------------------
-    def _lagged_wrench(self, wrench: np.ndarray, dt_s: float) -> np.ndarray:
-        """Mean over the step of the command through the known first-order lag."""
-        tau = self.noise.actuator_time_constant_s
-        if tau <= 0:
-            self._u_lag = wrench.copy()
-            return wrench
-        decay = np.exp(-dt_s / tau)
-        mean = wrench + (self._u_lag - wrench) * tau / dt_s * (1.0 - decay)
-        self._u_lag = wrench + (self._u_lag - wrench) * decay
-        return mean
-
     def predict(self, wrench_body: np.ndarray, dt_s: float) -> bool:
         """Propagate over ``dt_s`` under the commanded body wrench at CM0.
 
@@ -171,38 +130,11 @@ class ParameterEkf:
         ):
             self.counters.refused_predictions += 1
             return False
-        self.time_s += dt_s
         if self._limit is not None:
             wrench = np.clip(wrench, -self._limit, self._limit)
-        u = self._lagged_wrench(wrench, dt_s)
-        if not self.initialised:
-            return True
-        nv = self.nv
-        self._in[0][:] = self.z[:nv]
-        self._in[1][:] = u
-        self._in[2][:] = self.z[nv:]
-        self._in[3][0] = dt_s
-        self._eval()
-        v_next = self._out[0]
-        if not np.all(np.isfinite(v_next)) or not np.all(np.isfinite(self._out[3])):
-            self.counters.refused_predictions += 1
-            return False
-        a = self._out[1].reshape(nv, nv, order="F")
-        b = self._out[2].reshape(nv, nv, order="F")
-        g = self._out[3].reshape(nv, self.np_, order="F")
-        f = self._f
-        f[:nv, :nv] = a
-        f[:nv, nv:] = g
-        n = self.noise
-        wvar = self.wrench_var + (n.multiplicative_std * u) ** 2
-        corr = min(1.0, n.wrench_correlation_s / dt_s) if n.wrench_correlation_s else 0
-        q = np.zeros((self.n, self.n))
-        q[:nv, :nv] = (b * wvar) @ b.T * corr + np.diag(self.twist_density_var * dt_s)
-        q[nv:, nv:] = self.walk_rate * dt_s
-        self.z[:nv] = v_next
-        self.P = f @ self.P @ f.T + q
-        self.counters.predictions += 1
-        return True
+        if self._history is not None:
+            self._history.add_prediction(dt_s, wrench)
+        return self.propagate(wrench, dt_s, None)
 
     def predict_to(self, time_s: float, wrench_body: np.ndarray) -> bool:
         """Propagate up to ``time_s`` under ``wrench_body`` (no-op if already there)."""
@@ -218,43 +150,11 @@ class ParameterEkf:
         if y is None or y.shape[0] != nv or not np.all(np.isfinite(y)):
             self.counters.skipped_missing += 1
             return self._report("missing", np.full(nv, np.nan), float("nan"))
-        if not self.initialised:
-            self.z[:nv] = y
-            self.P[:nv, :] = 0.0
-            self.P[:, :nv] = 0.0
-            self.P[:nv, :nv] = self.R
-            self.initialised = True
-            return self._report("initialised", np.zeros(nv), 0.0)
-        if not np.all(np.isfinite(self.P)):
-            self._repair()
-        innov = y - self.z[:nv]
-        s_inv = np.linalg.inv(self.P[:nv, :nv] + self.R)  # 6x6 or 3x3, PD as P is
-        nis = float(innov @ s_inv @ innov)
-        if not (np.isfinite(nis) and nis >= 0):
-            self._repair()
-            s_inv = np.linalg.inv(self.P[:nv, :nv] + self.R)
-            nis = float(innov @ s_inv @ innov)
-        if nis > self.gate:
-            self._rejections += 1
-            self.counters.rejected_outliers += 1
-            if self._rejections <= self.settings.max_consecutive_rejections:
-                return self._report("rejected", innov, nis)
-            self._resynchronise(y)
-            return self._report("resynchronised", innov, nis)
-        self._rejections = 0
-        gain = self.P[:, :nv] @ s_inv  # K = P H^T S^-1 with H = [I 0]
-        z_new = self.z + gain @ innov
-        if not np.all(np.isfinite(z_new)):
-            self.counters.rejected_outliers += 1
-            return self._report("rejected", innov, nis)
-        self.z = z_new
-        ikh = self._ikh
-        ikh[:, :nv] = -gain
-        ikh[np.arange(nv), np.arange(nv)] += 1.0
-        self.P = ikh @ self.P @ ikh.T + (gain * self.meas_var) @ gain.T  # Joseph form
-        self._symmetrise_and_check()
-        self.counters.updates += 1
-        return self._report("updated", innov, nis)
+        report = self.correct(y)
+        if self._history is not None:
+            self._history.add_measurement(y, self._cost(report))
+        self._monitor(report)
+        return report
 
     def step(self, wrench_body, dt_s: float, twist_body) -> UpdateReport:
         """``predict`` then ``update``."""
@@ -268,79 +168,89 @@ class ParameterEkf:
             scale: Adds ``scale`` times the prior covariance to the parameter block.
             prior: If given, the estimate jumps to this body as well.
         """
-        nv = self.nv
-        if prior is not None:
-            self.z[nv:] = self.coordinates.from_parameters(prior)
-            self.P[nv:, :] = 0.0
-            self.P[:, nv:] = 0.0
-            self.P[nv:, nv:] = self.prior_covariance * scale
-        else:
-            self.P[nv:, nv:] += self.prior_covariance * scale
+        self._reopen(scale, prior)
         self.counters.reinflations += 1
 
-    # ---- outputs -----------------------------------------------------------------------------
-    def estimate(self) -> Estimate:
-        """The current estimate with delta-method std in named units."""
-        eta = self.eta.copy()
-        cov = self.parameter_covariance.copy()
-        named = self.coordinates.to_named(eta)
-        named_cov = self.coordinates.named_covariance(eta, cov)
-        std = np.sqrt(np.clip(np.diag(named_cov), 0.0, None))
-        counters = EkfCounters(**vars(self.counters))
-        return Estimate(
-            self.time_s,
-            self.names,
-            eta,
-            cov,
-            self.coordinates.to_parameters(eta),
-            named,
-            std,
-            counters,
-        )
+    def _reopen(self, scale: float, prior: InertialParameters | None = None) -> None:
+        e = self._eta
+        if prior is not None:
+            self.z[e] = self.coordinates.from_parameters(prior)
+            self.P[e, :] = 0.0
+            self.P[:, e] = 0.0
+            self.P[e, e] = self.prior_covariance * scale
+        else:
+            self.P[e, e] += self.prior_covariance * scale
+        self._restart_history()
 
-    def nees(self, truth: InertialParameters) -> float:
-        """Normalised estimation error squared of the parameters in filter coordinates."""
-        err = self.coordinates.from_parameters(truth) - self.eta
-        return float(err @ np.linalg.solve(self.parameter_covariance, err))
-
-    # ---- internals -----------------------------------------------------------------------
-    def _report(self, status: str, innov: np.ndarray, nis: float) -> UpdateReport:
-        self.last_report = UpdateReport(status, innov, nis, self.gate)
-        return self.last_report
-
-    def _resynchronise(self, y: np.ndarray) -> None:
-        nv = self.nv
-        self.z[:nv] = y
-        self.P[:nv, :] = 0.0
-        self.P[:, :nv] = 0.0
-        self.P[:nv, :nv] = self.R
-        self._rejections = 0
-        self.counters.resynchronised += 1
-
-    def _symmetrise_and_check(self) -> None:
-        """Symmetrise; check the diagonal every update and a full Cholesky every few."""
-        self.P = 0.5 * (self.P + self.P.T)
-        self._checks += 1
-        diag = np.diag(self.P)
-        if not (np.all(np.isfinite(diag)) and np.all(diag > 0)):
-            self._repair()
+    # ---- consistency -------------------------------------------------------------------------
+    def _monitor(self, report: UpdateReport) -> None:
+        """Windowed NIS test, then relinearisation of the history when due."""
+        if self._window is not None and report.status != "initialised":
+            failed = self._window.add(self.time_s, report.nis)
+            if failed:
+                growth = self.settings.reinflation_growth**self._failed_windows
+                self._failed_windows += 1
+                self.counters.consistency_reinflations += 1
+                self._reopen(growth)
+            elif failed is not None:
+                self._failed_windows = 0
+        hist = self._history
+        if hist is None or not self.initialised:
             return
-        if self._checks % FULL_CHECK_EVERY == 0:
-            try:
-                np.linalg.cholesky(self.P)
-            except np.linalg.LinAlgError:
-                self._repair()
+        if hist.due(self.eta):
+            self._relinearise()
+        if hist.full(self.time_s):
+            self._restart_history()
 
-    def _repair(self) -> None:
-        """Nearest symmetric positive-definite matrix by eigenvalue clipping."""
-        p = self.P
-        if not np.all(np.isfinite(p)):
-            p = np.zeros((self.n, self.n))
-            p[: self.nv, : self.nv] = self.R
-            p[self.nv :, self.nv :] = self.prior_covariance
-        p = 0.5 * (p + p.T)
-        eig, vec = np.linalg.eigh(p)
-        floor = max(REPAIR_FLOOR * max(eig.max(), 0.0), 1e-300)
-        self.P = (vec * np.clip(eig, floor, None)) @ vec.T
-        self.P = 0.5 * (self.P + self.P.T)
-        self.counters.repaired_covariance += 1
+    def _relinearise(self) -> None:
+        """Filter the history again linearised at the estimate (Gauss-Newton passes).
+
+        A pass is undone if it raises the history's negative log-likelihood
+        (summed NIS, each at most the gate, plus log det S) by more than three
+        standard deviations of a chi-square sum of the history's size: a step that
+        diverges on bad data is undone, while the running filter's lower cost (it
+        adapts its linearisation point as it goes) does not block the passes.
+        """
+        hist, counters, report = self._history, self.counters, self.last_report
+        best, best_cost, best_arm = self._state(), hist.cost, self._arm_eta
+        self.counters = EkfCounters()  # the passes' own counts are not the run's
+        for _ in range(self.settings.relinearisation_iterations):
+            eta_lin = self.eta.copy()
+            if self.arm is not None and self._payload_known():
+                self._set_arm(eta_lin)
+            self._restore(hist.anchor)
+            cost = 0.0
+            for dt_s, item in hist.ops:
+                if dt_s > 0:
+                    self.propagate(item, dt_s, eta_lin)
+                else:
+                    cost += self._cost(self.correct(item))
+            worse = cost - best_cost > 3.0 * np.sqrt(2.0 * self.nv * len(hist.ops))
+            if not (np.isfinite(cost) and np.all(np.isfinite(self.P))) or worse:
+                break
+            best, best_cost, best_arm = self._state(), cost, self._arm_eta
+            step = self.eta - eta_lin
+            if step @ np.linalg.solve(self.parameter_covariance, step) < CONVERGED:
+                break
+        self._restore(best)
+        if self.arm is not None and best_arm is not self._arm_eta:
+            self._set_arm(best_arm)
+        counters.repaired_covariance += self.counters.repaired_covariance
+        self.counters, self.last_report = counters, report
+        self.counters.relinearisations += 1
+        hist.cost, hist.eta_lin = best_cost, self.eta.copy()
+
+    def _cost(self, report: UpdateReport) -> float:
+        """One measurement's share of the negative log-likelihood (NIS at most the gate)."""
+        if report.status == "initialised":
+            return 0.0
+        return min(report.nis, self.gate) + self._logdet
+
+    def _payload_known(self) -> bool:
+        """The estimated payload mass is known to :data:`PAYLOAD_KNOWN` (or not estimated)."""
+        if "m" not in self.names:
+            return True
+        i = self.nv + self.names.index("m")
+        mass = np.exp(self.z[i])
+        payload = mass - self.arm.robot_mass_kg
+        return bool(payload > 0 and mass * np.sqrt(self.P[i, i]) < PAYLOAD_KNOWN * payload)

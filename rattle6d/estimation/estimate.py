@@ -12,7 +12,13 @@ from rattle6d.model.parameters import InertialParameters
 
 @dataclass
 class EkfCounters:
-    """What the filter did with its measurements."""
+    """What the filter did with its measurements.
+
+    ``reinflations`` counts the re-openings of the parameter covariance the filter
+    was told of (payload changes), ``consistency_reinflations`` those its own
+    consistency test made, ``relinearisations`` the times it filtered its history
+    again.
+    """
 
     predictions: int = 0
     refused_predictions: int = 0
@@ -22,6 +28,8 @@ class EkfCounters:
     resynchronised: int = 0
     repaired_covariance: int = 0
     reinflations: int = 0
+    consistency_reinflations: int = 0
+    relinearisations: int = 0
 
 
 @dataclass(frozen=True)

@@ -49,8 +49,24 @@ class EkfSettings(Settings):
             measurement is accepted by re-synchronising the twist (never the
             parameters).
         twist_noise_density: Extra twist process noise for effects the filter does
-            not model (friction, arm flexibility), linear [m/s/sqrt(s)] and angular
-            [rad/s/sqrt(s)].
+            not model (friction, drag, disturbances), linear [m/s/sqrt(s)] and
+            angular [rad/s/sqrt(s)].
+        relinearisation_threshold: When the estimate has moved by more than this
+            many prior standard deviations (in some filter coordinate) from the point
+            the kept history was linearised at, the history is filtered again
+            linearised at the estimate (Gauss-Newton); none: never.
+        relinearisation_iterations: Most passes over the history per relinearisation.
+        relinearisation_window_s: History kept for relinearisation [s]; when it is
+            full it is committed (the filter goes on from its current state).
+        consistency_window_s: Window of the innovation consistency test [s]: when
+            the NIS summed over it (rejected measurements included) exceeds its
+            chi-square quantile, the parameter covariance is re-opened as after a
+            payload change; none: no test.
+        consistency_false_alarm: Probability that a consistent filter fails one
+            window of the test.
+        reinflation_growth: Each consecutive failed window re-opens the
+            covariance this many times more than the one before (the first adds
+            the prior covariance).
     """
 
     parameters: tuple[str, ...] | None = setting(None, choices=NAMES_6DOF, nullable=True)
@@ -60,6 +76,12 @@ class EkfSettings(Settings):
     chi2_gate: float | None = setting(None, gt=0.0, nullable=True, finite=False)
     max_consecutive_rejections: int = setting(25, ge=1, le=100000)
     twist_noise_density: tuple[float, float] = setting((2e-5, 2e-5), ge=0.0, length=(2,))
+    relinearisation_threshold: float | None = setting(0.1, gt=0.0, nullable=True)
+    relinearisation_iterations: int = setting(4, ge=1, le=50)
+    relinearisation_window_s: float = setting(20.0, gt=0.0, le=600.0)
+    consistency_window_s: float | None = setting(1.0, gt=0.0, nullable=True)
+    consistency_false_alarm: float = setting(1e-6, gt=0.0, lt=0.5)
+    reinflation_growth: float = setting(10.0, ge=1.0, le=1e6)
 
     def check(self) -> None:
         """Distinct parameters; positive guesses of mass and principal moments."""
@@ -121,10 +143,11 @@ class NoiseModel(Settings):
         wrench_std: Additive noise of the applied wrench per axis, force [N] and
             torque [N m].
         multiplicative_std: Relative noise of the applied wrench.
-        wrench_correlation_s: Correlation time of the wrench noise [s] (the
-            simulator's internal step for noise white per step).
-        actuator_time_constant_s: Known first-order lag of the actuators [s]; the
-            filter runs the command through it (0: none).
+        actuator_period_s: Period at which the actuators apply a new wrench, held
+            with fresh noise over the period [s] (the simulator's internal step); 0:
+            continuous actuators without noise of their own.
+        actuator_time_constant_s: Known first-order lag of the actuators [s], updated
+            once per actuator period; the filter runs the command through it (0: none).
         wrench_limit: Known per-axis saturation of the command (the mode's wrench
             layout), or none; the filter clips the command as the actuators do.
     """
@@ -132,7 +155,7 @@ class NoiseModel(Settings):
     twist_std: tuple[float, float] = setting(gt=0.0, length=(2,))
     wrench_std: tuple[float, float] = setting(ge=0.0, length=(2,))
     multiplicative_std: float = setting(ge=0.0)
-    wrench_correlation_s: float = setting(ge=0.0)
+    actuator_period_s: float = setting(ge=0.0)
     actuator_time_constant_s: float = setting(ge=0.0)
     wrench_limit: tuple[float, ...] | None = setting(gt=0.0, nullable=True)
 

@@ -19,6 +19,7 @@ from rattle6d.collision.world import CollisionWorld
 from rattle6d.control.rti import RtiController
 from rattle6d.dynamics.free_flyer import FreeFlyerDynamics
 from rattle6d.dynamics.state import rotation_from_quat_xyzw
+from rattle6d.estimation.arm_modes import ArmModes
 from rattle6d.estimation.ekf import ParameterEkf
 from rattle6d.estimation.settings import NoiseModel
 from rattle6d.model.limits import Limits
@@ -29,6 +30,7 @@ from rattle6d.planning.global_plan import GlobalPlan
 from rattle6d.planning.kinorrt import KinoPlanner
 from rattle6d.planning.local.planner import LocalPlanner
 from rattle6d.scenario.scenario import Scenario
+from rattle6d.sim.multibody import MultibodyPlant
 from rattle6d.sim.settings import SimulatorSettings
 from rattle6d.sim.truth import TruthSimulator
 from rattle6d.world.geometry import Obstacle
@@ -42,9 +44,10 @@ def filter_noise(sim: SimulatorSettings, limits: Limits, mode: ModeSpec) -> Nois
     """The estimator's noise model: what the truth simulator's sensor and actuators do.
 
     Twist noise, additive and multiplicative wrench noise (white per simulator
-    step), the actuator lag and the saturation are taken as they are; the filter
-    models no friction, drag, disturbance or arm flexibility (its extra twist
-    process noise stands for them).
+    step, the actuators' period), the actuator lag (updated once per step) and the
+    saturation are taken as they are; the arm servo is modelled by
+    :func:`arm_modes`; the filter models no friction, drag or disturbance (its
+    extra twist process noise stands for them).
     """
     a, s = sim.actuators, sim.sensors
     return NoiseModel(
@@ -54,7 +57,7 @@ def filter_noise(sim: SimulatorSettings, limits: Limits, mode: ModeSpec) -> Nois
         ),
         wrench_std=(a.force_noise_std_N, a.torque_noise_std_Nm),
         multiplicative_std=a.multiplicative_noise_std,
-        wrench_correlation_s=1.0 / sim.rate_hz,
+        actuator_period_s=1.0 / sim.rate_hz,
         actuator_time_constant_s=a.time_constant_s,
         wrench_limit=tuple(float(v) for v in limits.wrench_bound(mode)),
     )
@@ -72,10 +75,26 @@ def build_simulator(scenario: Scenario, robot: Robot, seed: int) -> TruthSimulat
     return truth
 
 
+def arm_modes(sim: SimulatorSettings, robot: Robot, noise: NoiseModel) -> ArmModes | None:
+    """The arm-servo modes the estimator carries: the plant's servo on the robot's arm.
+
+    None when the simulator locks the arm or the robot has no arm joints. The
+    servo gains are the plant's own (:class:`~rattle6d.sim.multibody.MultibodyPlant`);
+    the payload is left to the estimate.
+    """
+    if sim.arm_servo_frequency_hz is None or robot.full_model.nv == robot.mode.nv:
+        return None
+    plant = MultibodyPlant(robot, sim.arm_servo_frequency_hz, sim.arm_servo_damping_ratio)
+    return ArmModes(robot, plant.stiffness, plant.damping, noise.actuator_period_s)
+
+
 def build_estimator(scenario: Scenario, robot: Robot) -> ParameterEkf:
-    """The parameter EKF of a run."""
+    """The parameter EKF of a run (with the arm modes of the plant it runs against)."""
     noise = filter_noise(scenario.simulator, scenario.limits, scenario.mode)
-    return ParameterEkf(scenario.mode, prior_body(scenario, robot), scenario.estimator, noise)
+    arm = arm_modes(scenario.simulator, robot, noise)
+    return ParameterEkf(
+        scenario.mode, prior_body(scenario, robot), scenario.estimator, noise, arm=arm
+    )
 
 
 def build_controller(scenario: Scenario, dynamics: FreeFlyerDynamics) -> RtiController:

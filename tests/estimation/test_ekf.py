@@ -115,20 +115,27 @@ def test_payload_release_relearned_after_reinflation(granite_robot, ekf_runner):
         granite_robot.spec, attachments=granite_robot.spec.attachments[:1], payload=None
     )
     settings = SimulatorSettings(payload_changes=(PayloadChange(30.0, release),))
-    after = None
-    errors = {}
-    for reinflate in (True, False):
-        ekf, sim, _ = ekf_runner(granite_robot, settings, rough_prior(truth_before), 30.0, seed=5)
+    errors, detected = {}, {}
+    # told: the loop reinflates; detected: the consistency test must find the change;
+    # neither: the test is off and nobody tells the filter
+    for case in ("told", "detected", "neither"):
+        base = EkfSettings(consistency_window_s=None if case == "neither" else 1.0)
+        ekf, sim, _ = ekf_runner(
+            granite_robot, settings, rough_prior(truth_before), 30.0, seed=5, base=base
+        )
         assert abs(ekf.estimate().parameters.mass_kg / truth_before.mass_kg - 1) < 0.02
-        if reinflate:  # the loop is told the payload changed
+        assert ekf.counters.consistency_reinflations == 0  # no false alarm before the change
+        if case == "told":  # the loop is told the payload changed
             ekf.reinflate()
         # continue on the plant after the change (the released robot)
         after = sim._robots[1]
         ekf, _, _ = ekf_runner(after, SimulatorSettings(), None, 20.0, seed=6, ekf=ekf)
-        errors[reinflate] = abs(ekf.estimate().parameters.mass_kg / after.parameters.mass_kg - 1)
-        assert ekf.counters.reinflations == int(reinflate)
-    assert errors[True] < 0.02
-    assert errors[False] > 2 * errors[True]  # without the hook it learns far slower
+        errors[case] = abs(ekf.estimate().parameters.mass_kg / after.parameters.mass_kg - 1)
+        detected[case] = ekf.counters.consistency_reinflations
+        assert ekf.counters.reinflations == int(case == "told")
+    assert errors["told"] < 0.02 and errors["detected"] < 0.02
+    assert detected["detected"] >= 1 and detected["neither"] == 0
+    assert errors["neither"] > 2 * errors["told"]  # without either it learns far slower
 
 
 def test_broken_covariance_is_repaired_not_raised(granite_robot):

@@ -1,0 +1,311 @@
+"""One prediction and one correction of the parameter EKF (the filter's arithmetic).
+
+:class:`EkfCore` holds the state ``z = [twist, eta, arm modes]`` and its
+covariance and does the two steps the model of :mod:`rattle6d.estimation.ekf`
+prescribes; :class:`~rattle6d.estimation.ekf.ParameterEkf` adds input checks,
+the history for relinearisation and the consistency test on top. The posterior
+CRLB (:mod:`~rattle6d.estimation.crlb`) runs the core along the truth.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.stats import chi2
+
+from rattle6d.estimation.actuation import ActuatorModel
+from rattle6d.estimation.arm_modes import ArmModes
+from rattle6d.estimation.coordinates import ParameterCoordinates
+from rattle6d.estimation.estimate import EkfCounters, Estimate, UpdateReport
+from rattle6d.estimation.relinearisation import FilterState
+from rattle6d.estimation.settings import EkfSettings, NoiseModel, resolved_std
+from rattle6d.estimation.twist_model import TwistModel
+from rattle6d.exceptions import EstimationError
+from rattle6d.model.mode import ModeSpec, mode_spec
+from rattle6d.model.parameters import InertialParameters
+
+#: Updates between two full positive-definiteness checks (Cholesky) of P.
+FULL_CHECK_EVERY = 16
+#: Smallest eigenvalue kept when a covariance is repaired (relative to the largest).
+REPAIR_FLOOR = 1e-14
+
+
+class EkfCore:
+    """State, covariance, prediction and correction of the parameter EKF.
+
+    Args:
+        mode: The mode (:class:`~rattle6d.model.mode.ModeSpec` or its name).
+        prior: Initial estimate of the body (also holds the parameters not estimated).
+        settings: Filter settings.
+        noise: What the filter assumes about its sensor and actuators.
+        arm: The arm-servo modes, or none (a rigid body).
+    """
+
+    def __init__(
+        self,
+        mode: ModeSpec | str,
+        prior: InertialParameters,
+        settings: EkfSettings,
+        noise: NoiseModel,
+        arm: ArmModes | None = None,
+    ):
+        mode = mode_spec(mode)
+        self.settings = s = settings
+        self.noise = n = noise
+        estimated = s.parameters or mode.default_estimated
+        self.coordinates = ParameterCoordinates(mode, estimated, prior)
+        self.model = TwistModel(self.coordinates)
+        self.mode = mode
+        self.arm = arm
+        self.actuators = ActuatorModel(n)
+        self.nv, self.np_ = self.model.nv, self.coordinates.size
+        self.nf = arm.size if arm is not None else 0
+        self.n = self.nv + self.np_ + self.nf
+        self._eta = slice(self.nv, self.nv + self.np_)
+        self.names = self.coordinates.names
+        prior_std, walk = resolved_std(s, prior, self.names)
+        self.prior_covariance = self.coordinates.covariance_from_named_std(prior, prior_std)
+        self.walk_rate = self.coordinates.covariance_from_named_std(prior, walk)
+        self.meas_var = mode.axis_values(*n.twist_std) ** 2
+        self.R = np.diag(self.meas_var)
+        self.wrench_var = mode.axis_values(*n.wrench_std) ** 2
+        self.twist_density_var = mode.axis_values(*s.twist_noise_density) ** 2
+        self.gate = s.chi2_gate if s.chi2_gate is not None else float(chi2.ppf(0.999, self.nv))
+        self._prior_eta = self.coordinates.from_parameters(prior)
+        self._limit = None
+        if n.wrench_limit is not None:
+            self._limit = np.asarray(n.wrench_limit, dtype=float).ravel()
+            if self._limit.shape[0] != self.nv or np.any(~(self._limit > 0)):
+                raise EstimationError(
+                    f"EKF wrench_limit must hold {self.nv} positive bounds, got {n.wrench_limit}"
+                )
+        self._arm_eta, self._logdet = None, 0.0
+        self._setup_buffers()
+        self.reset_state(prior)
+
+    def _setup_buffers(self) -> None:
+        nv, np_ = self.nv, self.np_
+        self._in = [np.zeros(nv), np.zeros(nv), np.zeros(np_), np.zeros(1)]
+        self._out = [np.zeros(nv), np.zeros(nv * nv), np.zeros(nv * nv), np.zeros(nv * np_)]
+        self._f = np.eye(self.n)  # transition matrix, blocks rewritten each step
+        self._h = np.zeros((nv, self.n))  # measurement matrix [I 0 C]
+        self._h[:, :nv] = np.eye(nv)
+        self._checks = 0
+        self._buf, self._eval = self.model.jacobians_fn.buffer()
+        for k, a in enumerate(self._in):
+            self._buf.set_arg(k, memoryview(a))
+        for k, a in enumerate(self._out):
+            self._buf.set_res(k, memoryview(a))
+
+    # ---- state ---------------------------------------------------------------------------
+    def reset_state(self, prior: InertialParameters | None = None, time_s: float = 0.0) -> None:
+        """Restart from a prior body (default: the construction prior); twist unknown."""
+        eta = self._prior_eta if prior is None else self.coordinates.from_parameters(prior)
+        self.z = np.concatenate([np.zeros(self.nv), eta, np.zeros(self.nf)])
+        self.P = np.zeros((self.n, self.n))
+        self.P[: self.nv, : self.nv] = self.R
+        self.P[self._eta, self._eta] = self.prior_covariance
+        if self.arm is not None:  # arm at rest at the grasp pose, up to the actuator noise
+            self._set_arm(eta)
+            flex = slice(self.nv + self.np_, self.n)
+            self.P[flex, flex] = self.arm.stationary_covariance(self.wrench_var)
+        self.time_s = float(time_s)
+        self.initialised = False
+        self.counters = EkfCounters()
+        self._lag = np.zeros(self.nv)
+        self._rejections = 0
+        nan = np.full(self.nv, np.nan)
+        self.last_report = UpdateReport("missing", nan, float("nan"), self.gate)
+
+    @property
+    def eta(self) -> np.ndarray:
+        """Parameter coordinates."""
+        return self.z[self._eta]
+
+    @property
+    def twist(self) -> np.ndarray:
+        """Filtered body twist (of the composite body: the arm modes excluded)."""
+        return self.z[: self.nv]
+
+    @property
+    def parameter_covariance(self) -> np.ndarray:
+        """Covariance of ``eta``."""
+        return self.P[self._eta, self._eta]
+
+    def _set_arm(self, eta: np.ndarray) -> None:
+        self.arm.set_body(self.coordinates.to_parameters(eta))
+        self._h[:, self.nv + self.np_ :] = self.arm.C
+        self._arm_eta = eta
+
+    def _state(self) -> FilterState:
+        return FilterState(
+            self.z, self.P, self._lag, self.time_s, self.initialised, self._rejections
+        ).copy()
+
+    def _restore(self, st: FilterState) -> None:
+        st = st.copy()
+        self.z, self.P, self._lag, self.time_s = st.z, st.P, st.lag, st.time_s
+        self.initialised, self._rejections = st.initialised, st.rejections
+
+    # ---- the two steps -----------------------------------------------------------------
+    def propagate(self, wrench: np.ndarray, dt_s: float, eta_lin: np.ndarray | None = None) -> bool:
+        """One prediction under the saturated command ``wrench``.
+
+        Args:
+            wrench: Commanded body wrench at CM0, already saturated.
+            dt_s: Step [s] (> 0).
+            eta_lin: Where the parameters are linearised (none: the estimate).
+
+        Returns:
+            False when the dynamics are not finite there (the clock still runs).
+        """
+        self.time_s += dt_s
+        lag0 = self._lag
+        u, self._lag, k, h, decay = self.actuators.advance(lag0, wrench, dt_s)
+        if not self.initialised:
+            return True
+        nv, np_, n = self.nv, self.np_, self.n
+        p = nv + np_
+        eta = self.z[nv:p]
+        lin = eta if eta_lin is None else eta_lin
+        self._in[0][:] = self.z[:nv]
+        self._in[1][:] = u
+        self._in[2][:] = lin
+        self._in[3][0] = dt_s
+        self._eval()
+        if not np.all(np.isfinite(self._out[0])) or not np.all(np.isfinite(self._out[3])):
+            self.counters.refused_predictions += 1
+            return False
+        a = self._out[1].reshape(nv, nv, order="F")
+        b = self._out[2].reshape(nv, nv, order="F") / k  # one actuator step's share
+        g = self._out[3].reshape(nv, np_, order="F")
+        f = self._f
+        f[:nv, :nv] = a
+        f[:nv, nv:p] = g
+        wvar = self.wrench_var + (self.noise.multiplicative_std * u) ** 2
+        if self.actuators.period_s <= 0:
+            wvar = np.zeros(nv)  # continuous actuators: no noise of their own
+        q = np.zeros((n, n))
+        q[:nv, :nv] = (b * wvar) @ b.T * k + np.diag(self.twist_density_var * dt_s)
+        q[nv:p, nv:p] = self.walk_rate * dt_s
+        self.z[:nv] = self._out[0] if eta_lin is None else self._out[0] + g @ (eta - lin)
+        if self.arm is not None:
+            phi, s1, s2, terms = self.arm.blocks(k, h, decay)
+            f[p:, p:] = phi
+            self.z[p:] = phi @ self.z[p:] + s1 @ wrench + s2 @ (lag0 - wrench)
+            q[:nv, p:] = (b * wvar) @ s1.T
+            q[p:, :nv] = q[:nv, p:].T
+            q[p:, p:] = np.einsum("kij,j,klj->il", terms, wvar, terms)
+        self.P = f @ self.P @ f.T + q
+        self.counters.predictions += 1
+        return True
+
+    def correct(self, y: np.ndarray) -> UpdateReport:
+        """One measurement update with a finite measured twist ``y`` (gated)."""
+        nv = self.nv
+        if not self.initialised:
+            self._resynchronise(y, count=False)
+            self.initialised = True
+            return self._report("initialised", np.zeros(nv), 0.0)
+        if not np.all(np.isfinite(self.P)):
+            self._repair()
+        h = self._h
+        innov = y - h @ self.z
+        ph = self.P @ h.T
+        cov = h @ ph + self.R  # 6x6 or 3x3, PD as P is
+        s_inv = np.linalg.inv(cov)
+        nis = float(innov @ s_inv @ innov)
+        if not (np.isfinite(nis) and nis >= 0):
+            self._repair()
+            ph = self.P @ h.T
+            cov = h @ ph + self.R
+            s_inv = np.linalg.inv(cov)
+            nis = float(innov @ s_inv @ innov)
+        self._logdet = float(np.linalg.slogdet(cov)[1])
+        if nis > self.gate:
+            self._rejections += 1
+            self.counters.rejected_outliers += 1
+            if self._rejections <= self.settings.max_consecutive_rejections:
+                return self._report("rejected", innov, nis)
+            self._resynchronise(y)
+            return self._report("resynchronised", innov, nis)
+        self._rejections = 0
+        gain = ph @ s_inv
+        z_new = self.z + gain @ innov
+        if not np.all(np.isfinite(z_new)):
+            self.counters.rejected_outliers += 1
+            return self._report("rejected", innov, nis)
+        self.z = z_new
+        ikh = np.eye(self.n) - gain @ h
+        self.P = ikh @ self.P @ ikh.T + (gain * self.meas_var) @ gain.T  # Joseph form
+        self._symmetrise_and_check()
+        self.counters.updates += 1
+        return self._report("updated", innov, nis)
+
+    # ---- outputs -----------------------------------------------------------------------------
+    def estimate(self) -> Estimate:
+        """The current estimate with delta-method std in named units."""
+        eta = self.eta.copy()
+        cov = self.parameter_covariance.copy()
+        named = self.coordinates.to_named(eta)
+        named_cov = self.coordinates.named_covariance(eta, cov)
+        std = np.sqrt(np.clip(np.diag(named_cov), 0.0, None))
+        counters = EkfCounters(**vars(self.counters))
+        return Estimate(
+            self.time_s,
+            self.names,
+            eta,
+            cov,
+            self.coordinates.to_parameters(eta),
+            named,
+            std,
+            counters,
+        )
+
+    def nees(self, truth: InertialParameters) -> float:
+        """Normalised estimation error squared of the parameters in filter coordinates."""
+        err = self.coordinates.from_parameters(truth) - self.eta
+        return float(err @ np.linalg.solve(self.parameter_covariance, err))
+
+    # ---- internals -----------------------------------------------------------------------
+    def _report(self, status: str, innov: np.ndarray, nis: float) -> UpdateReport:
+        self.last_report = UpdateReport(status, innov, nis, self.gate)
+        return self.last_report
+
+    def _resynchronise(self, y: np.ndarray, count: bool = True) -> None:
+        """The twist from the measurement (less the arm's share); its covariance is R."""
+        nv = self.nv
+        self.z[:nv] = y - self._h[:, nv + self.np_ :] @ self.z[nv + self.np_ :]
+        self.P[:nv, :] = 0.0
+        self.P[:, :nv] = 0.0
+        self.P[:nv, :nv] = self.R
+        self._rejections = 0
+        self.counters.resynchronised += int(count)
+
+    def _symmetrise_and_check(self) -> None:
+        """Symmetrise; check the diagonal every update and a full Cholesky every few."""
+        self.P = 0.5 * (self.P + self.P.T)
+        self._checks += 1
+        diag = np.diag(self.P)
+        if not (np.all(np.isfinite(diag)) and np.all(diag > 0)):
+            self._repair()
+            return
+        if self._checks % FULL_CHECK_EVERY == 0:
+            try:
+                np.linalg.cholesky(self.P)
+            except np.linalg.LinAlgError:
+                self._repair()
+
+    def _repair(self) -> None:
+        """Nearest symmetric positive-definite matrix by eigenvalue clipping."""
+        p = self.P
+        if not np.all(np.isfinite(p)):
+            p = np.zeros((self.n, self.n))
+            p[: self.nv, : self.nv] = self.R
+            p[self._eta, self._eta] = self.prior_covariance
+            p[self.nv + self.np_ :, self.nv + self.np_ :] = np.eye(self.nf) * REPAIR_FLOOR
+        p = 0.5 * (p + p.T)
+        eig, vec = np.linalg.eigh(p)
+        floor = max(REPAIR_FLOOR * max(eig.max(), 0.0), 1e-300)
+        self.P = (vec * np.clip(eig, floor, None)) @ vec.T
+        self.P = 0.5 * (self.P + self.P.T)
+        self.counters.repaired_covariance += 1
