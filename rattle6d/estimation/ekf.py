@@ -54,7 +54,7 @@ from rattle6d.estimation.consistency import NisWindow
 from rattle6d.estimation.ekf_core import EkfCore
 from rattle6d.estimation.estimate import EkfCounters, Estimate, UpdateReport
 from rattle6d.estimation.relinearisation import History
-from rattle6d.estimation.settings import EkfSettings, NoiseModel
+from rattle6d.estimation.settings import EkfSettings, NoiseModel, default_prior_std
 from rattle6d.model.mode import ModeSpec
 from rattle6d.model.parameters import InertialParameters
 
@@ -88,7 +88,7 @@ class ParameterEkf(EkfCore):
         noise: NoiseModel,
         arm: ArmModes | None = None,
     ):
-        self._history, self._window = None, None
+        self._history, self._window, self._checkpoint = None, None, None
         super().__init__(mode, prior, settings, noise, arm)
         s = settings
         if s.relinearisation_threshold is not None:
@@ -112,8 +112,14 @@ class ParameterEkf(EkfCore):
     def _restart_history(self) -> None:
         if self._history is not None:
             self._history.restart(self._state(), self.eta)
+        self._new_window()
+
+    def _new_window(self) -> None:
+        """A consistency window starts now; remember the state (where its data begins)."""
         if self._window is not None:
             self._window.clear(self.time_s)
+        ops = len(self._history.ops) if self._history is not None else 0
+        self._checkpoint = (self._state(), ops)
 
     # ---- filter ----------------------------------------------------------------------------
     def predict(self, wrench_body: np.ndarray, dt_s: float) -> bool:
@@ -171,16 +177,39 @@ class ParameterEkf(EkfCore):
         self._reopen(scale, prior)
         self.counters.reinflations += 1
 
-    def _reopen(self, scale: float, prior: InertialParameters | None = None) -> None:
+    def _reopen(
+        self, scale: float, prior: InertialParameters | None = None, reference: bool = False
+    ) -> None:
+        """Add ``scale`` times the prior covariance (or the reference one) to the parameters.
+
+        The reference covariance is the default prior std (30 % of the mass and
+        principal moments, 5 cm on the CoM, 10 % of the largest moment on the
+        products) at the current estimate: what is left when the prior proved
+        wrong is the estimate's order of magnitude, not the prior's spread.
+        """
         e = self._eta
         if prior is not None:
             self.z[e] = self.coordinates.from_parameters(prior)
             self.P[e, :] = 0.0
             self.P[:, e] = 0.0
             self.P[e, e] = self.prior_covariance * scale
+        elif reference:
+            self.P[e, e] += self._reference_covariance() * scale
         else:
             self.P[e, e] += self.prior_covariance * scale
         self._restart_history()
+
+    def _reference_covariance(self) -> np.ndarray:
+        """The default prior std at the estimate, in filter coordinates (or the prior's)."""
+        c, eta = self.coordinates, self.eta
+        std = default_prior_std(c.to_parameters(eta), self.names)
+        jac = c.named_jacobian(eta)[list(c.index), :]
+        try:
+            jinv = np.linalg.inv(jac)
+        except np.linalg.LinAlgError:
+            return self.prior_covariance
+        ref = (jinv * np.array([std[n] for n in self.names]) ** 2) @ jinv.T
+        return ref if np.all(np.isfinite(ref)) else self.prior_covariance
 
     # ---- consistency -------------------------------------------------------------------------
     def _monitor(self, report: UpdateReport) -> None:
@@ -188,12 +217,13 @@ class ParameterEkf(EkfCore):
         if self._window is not None and report.status != "initialised":
             failed = self._window.add(self.time_s, report.nis)
             if failed:
-                growth = self.settings.reinflation_growth**self._failed_windows
+                growth = self.settings.reinflation_growth ** min(self._failed_windows, 1)
                 self._failed_windows += 1
                 self.counters.consistency_reinflations += 1
-                self._reopen(growth)
+                self._reopen_window(growth)
             elif failed is not None:
                 self._failed_windows = 0
+                self._new_window()
         hist = self._history
         if hist is None or not self.initialised:
             return
@@ -201,6 +231,31 @@ class ParameterEkf(EkfCore):
             self._relinearise()
         if hist.full(self.time_s):
             self._restart_history()
+
+    def _reopen_window(self, scale: float) -> None:
+        """Re-open the covariance where the failed window began and filter its data again.
+
+        The previous window passed, so the filter was consistent at the start of
+        this one: a wrong prior or an unannounced payload change shows up there.
+        Without the history (relinearisation off) the covariance is re-opened now.
+        """
+        hist, (state, start) = self._history, self._checkpoint
+        if hist is None or start > len(hist.ops):
+            self._reopen(scale, reference=True)
+            return
+        ops, counters, report = hist.ops[start:], self.counters, self.last_report
+        self._restore(state)
+        self._reopen(scale, reference=True)  # the history restarts here
+        self.counters = EkfCounters()
+        for dt_s, item in ops:
+            if dt_s > 0:
+                hist.add_prediction(dt_s, item)
+                self.propagate(item, dt_s)
+            else:
+                hist.add_measurement(item, self._cost(self.correct(item)))
+        counters.repaired_covariance += self.counters.repaired_covariance
+        self.counters, self.last_report = counters, report
+        self._new_window()
 
     def _relinearise(self) -> None:
         """Filter the history again linearised at the estimate (Gauss-Newton passes).
@@ -219,16 +274,21 @@ class ParameterEkf(EkfCore):
             if self.arm is not None and self._payload_known():
                 self._set_arm(eta_lin)
             self._restore(hist.anchor)
-            cost = 0.0
-            for dt_s, item in hist.ops:
+            cost, start, checkpoint = 0.0, self._checkpoint[1], self._checkpoint
+            for i, (dt_s, item) in enumerate(hist.ops):
+                if i == start:
+                    checkpoint = (self._state(), start)
                 if dt_s > 0:
                     self.propagate(item, dt_s, eta_lin)
                 else:
                     cost += self._cost(self.correct(item))
+            if start >= len(hist.ops):
+                checkpoint = (self._state(), start)
             worse = cost - best_cost > 3.0 * np.sqrt(2.0 * self.nv * len(hist.ops))
             if not (np.isfinite(cost) and np.all(np.isfinite(self.P))) or worse:
                 break
             best, best_cost, best_arm = self._state(), cost, self._arm_eta
+            self._checkpoint = checkpoint
             step = self.eta - eta_lin
             if step @ np.linalg.solve(self.parameter_covariance, step) < CONVERGED:
                 break

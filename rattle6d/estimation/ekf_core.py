@@ -27,6 +27,9 @@ from rattle6d.model.parameters import InertialParameters
 FULL_CHECK_EVERY = 16
 #: Smallest eigenvalue kept when a covariance is repaired (relative to the largest).
 REPAIR_FLOOR = 1e-14
+#: An update taking a parameter coordinate further than this from the prior's is
+#: refused (a numerical guard: e^12 is a factor 1.6e5 on a mass or a moment).
+ETA_BOUND = 12.0
 
 
 class EkfCore:
@@ -210,16 +213,13 @@ class EkfCore:
             self._repair()
         h = self._h
         innov = y - h @ self.z
-        ph = self.P @ h.T
-        cov = h @ ph + self.R  # 6x6 or 3x3, PD as P is
-        s_inv = np.linalg.inv(cov)
-        nis = float(innov @ s_inv @ innov)
+        ph, cov, s_inv, nis = self._innovation_covariance(innov)
         if not (np.isfinite(nis) and nis >= 0):
             self._repair()
-            ph = self.P @ h.T
-            cov = h @ ph + self.R
-            s_inv = np.linalg.inv(cov)
-            nis = float(innov @ s_inv @ innov)
+            ph, cov, s_inv, nis = self._innovation_covariance(innov)
+        if not (np.isfinite(nis) and nis >= 0):  # nothing sensible left: keep the state
+            self.counters.rejected_outliers += 1
+            return self._report("rejected", innov, float("inf"))
         self._logdet = float(np.linalg.slogdet(cov)[1])
         if nis > self.gate:
             self._rejections += 1
@@ -231,7 +231,9 @@ class EkfCore:
         self._rejections = 0
         gain = ph @ s_inv
         z_new = self.z + gain @ innov
-        if not np.all(np.isfinite(z_new)):
+        if not np.all(np.isfinite(z_new)) or np.any(
+            np.abs(z_new[self._eta] - self._prior_eta) > ETA_BOUND
+        ):
             self.counters.rejected_outliers += 1
             return self._report("rejected", innov, nis)
         self.z = z_new
@@ -240,6 +242,17 @@ class EkfCore:
         self._symmetrise_and_check()
         self.counters.updates += 1
         return self._report("updated", innov, nis)
+
+    def _innovation_covariance(self, innov: np.ndarray):
+        """``(P H^T, S, S^-1, NIS)``; a singular or non-finite S gives NIS = nan."""
+        ph = self.P @ self._h.T
+        cov = self._h @ ph + self.R  # 6x6 or 3x3, PD as P is
+        with np.errstate(all="ignore"):
+            try:
+                s_inv = np.linalg.inv(cov)
+            except np.linalg.LinAlgError:
+                return ph, cov, cov, float("nan")
+            return ph, cov, s_inv, float(innov @ s_inv @ innov)
 
     # ---- outputs -----------------------------------------------------------------------------
     def estimate(self) -> Estimate:

@@ -61,12 +61,12 @@ class EkfSettings(Settings):
         consistency_window_s: Window of the innovation consistency test [s]: when
             the NIS summed over it (rejected measurements included) exceeds its
             chi-square quantile, the parameter covariance is re-opened as after a
-            payload change; none: no test.
+            payload change, by the default prior std (see ``prior_std``) taken at
+            the current estimate; none: no test.
         consistency_false_alarm: Probability that a consistent filter fails one
             window of the test.
-        reinflation_growth: Each consecutive failed window re-opens the
-            covariance this many times more than the one before (the first adds
-            the prior covariance).
+        reinflation_growth: A failed window right after a failed one re-opens the
+            covariance this many times more.
     """
 
     parameters: tuple[str, ...] | None = setting(None, choices=NAMES_6DOF, nullable=True)
