@@ -60,10 +60,6 @@ from rattle6d.model.parameters import InertialParameters
 
 __all__ = ["EkfCounters", "Estimate", "ParameterEkf", "UpdateReport"]
 
-#: The arm modes follow the estimate once the payload mass is known to this
-#: fraction (before, the payload is the prior's: a payload from a wide estimate,
-#: the difference of two close bodies, is far off, and so would the modes be).
-PAYLOAD_KNOWN = 0.1
 #: A relinearisation has converged when its last pass moved the estimate by less
 #: than this Mahalanobis distance squared (a tenth of a standard deviation).
 CONVERGED = 1e-2
@@ -237,7 +233,10 @@ class ParameterEkf(EkfCore):
 
         The previous window passed, so the filter was consistent at the start of
         this one: a wrong prior or an unannounced payload change shows up there.
-        Without the history (relinearisation off) the covariance is re-opened now.
+        The arm modes may be wrong as well (a wrong prior's payload): the window
+        is filtered with the arm as it was and with the empty arm, and the one
+        with the lower cost is kept. Without the history (relinearisation off)
+        the covariance is re-opened now.
         """
         hist, (state, start) = self._history, self._checkpoint
         if hist is None or start > len(hist.ops):
@@ -246,14 +245,37 @@ class ParameterEkf(EkfCore):
         ops, counters, report = hist.ops[start:], self.counters, self.last_report
         self._restore(state)
         self._reopen(scale, reference=True)  # the history restarts here
-        self.counters = EkfCounters()
-        for dt_s, item in ops:
-            if dt_s > 0:
-                hist.add_prediction(dt_s, item)
-                self.propagate(item, dt_s)
-            else:
-                hist.add_measurement(item, self._cost(self.correct(item)))
-        counters.repaired_covariance += self.counters.repaired_covariance
+        anchor = self._state()
+        candidates = (
+            [self._arm_eta]
+            if self.arm is None or self._arm_eta is None
+            else [
+                self._arm_eta,
+                None,
+            ]
+        )
+        best = None
+        for arm_eta in candidates:
+            self._restore(anchor)
+            hist.restart(anchor, self.eta)
+            if self.arm is not None:
+                self._set_arm(arm_eta)
+            self.counters = EkfCounters()
+            for dt_s, item in ops:
+                if dt_s > 0:
+                    hist.add_prediction(dt_s, item)
+                    self.propagate(item, dt_s)
+                else:
+                    hist.add_measurement(item, self._cost(self.correct(item)))
+            counters.repaired_covariance += self.counters.repaired_covariance
+            if best is None or hist.cost < best[0]:
+                best = (hist.cost, arm_eta, self._state(), list(hist.ops))
+        cost, arm_eta, final, kept = best
+        if self.arm is not None:
+            self._set_arm(arm_eta)
+        hist.restart(anchor, anchor.z[self._eta])
+        hist.ops, hist.cost = kept, cost
+        self._restore(final)
         self.counters, self.last_report = counters, report
         self._new_window()
 
@@ -305,12 +327,3 @@ class ParameterEkf(EkfCore):
         if report.status == "initialised":
             return 0.0
         return min(report.nis, self.gate) + self._logdet
-
-    def _payload_known(self) -> bool:
-        """The estimated payload mass is known to :data:`PAYLOAD_KNOWN` (or not estimated)."""
-        if "m" not in self.names:
-            return True
-        i = self.nv + self.names.index("m")
-        mass = np.exp(self.z[i])
-        payload = mass - self.arm.robot_mass_kg
-        return bool(payload > 0 and mass * np.sqrt(self.P[i, i]) < PAYLOAD_KNOWN * payload)

@@ -27,6 +27,8 @@ from rattle6d.model.parameters import InertialParameters
 FULL_CHECK_EVERY = 16
 #: Smallest eigenvalue kept when a covariance is repaired (relative to the largest).
 REPAIR_FLOOR = 1e-14
+#: The arm modes follow the estimate once its payload mass is known to this fraction.
+PAYLOAD_KNOWN = 0.1
 #: An update taking a parameter coordinate further than this from the prior's is
 #: refused (a numerical guard: e^12 is a factor 1.6e5 on a mass or a moment).
 ETA_BOUND = 12.0
@@ -81,7 +83,7 @@ class EkfCore:
                 raise EstimationError(
                     f"EKF wrench_limit must hold {self.nv} positive bounds, got {n.wrench_limit}"
                 )
-        self._arm_eta, self._logdet = None, 0.0
+        self._arm_eta, self._arm_set, self._logdet = None, False, 0.0
         self._setup_buffers()
         self.reset_state(prior)
 
@@ -134,10 +136,27 @@ class EkfCore:
         """Covariance of ``eta``."""
         return self.P[self._eta, self._eta]
 
-    def _set_arm(self, eta: np.ndarray) -> None:
-        self.arm.set_body(self.coordinates.to_parameters(eta))
+    def _set_arm(self, eta: np.ndarray | None) -> None:
+        """Arm modes for the payload of ``eta`` (none: the empty arm)."""
+        if eta is None and self._arm_eta is None and self._arm_set:
+            return
+        self.arm.set_body(None if eta is None else self.coordinates.to_parameters(eta))
         self._h[:, self.nv + self.np_ :] = self.arm.C
-        self._arm_eta = eta
+        self._arm_eta, self._arm_set = eta, True
+
+    def _payload_known(self) -> bool:
+        """The estimate's payload mass is known to :data:`PAYLOAD_KNOWN` (or not estimated).
+
+        Until then the arm modes stay where they are (the prior's payload at the
+        start): a payload from a wide estimate, the difference of two close
+        bodies, can be far off, and so would the modes be.
+        """
+        if "m" not in self.names:
+            return True
+        i = self.nv + self.names.index("m")
+        mass = np.exp(self.z[i])
+        payload = mass - self.arm.robot_mass_kg
+        return bool(payload > 0 and mass * np.sqrt(self.P[i, i]) < PAYLOAD_KNOWN * payload)
 
     def _state(self) -> FilterState:
         return FilterState(
