@@ -60,6 +60,8 @@ from rattle6d.model.parameters import InertialParameters
 
 __all__ = ["EkfCounters", "Estimate", "ParameterEkf", "UpdateReport"]
 
+#: Failed consistency windows in a row after which the parameters restart from the prior.
+LOST_AFTER = 3
 #: A relinearisation has converged when its last pass moved the estimate by less
 #: than this Mahalanobis distance squared (a tenth of a standard deviation).
 CONVERGED = 1e-2
@@ -244,6 +246,8 @@ class ParameterEkf(EkfCore):
             return
         ops, counters, report = hist.ops[start:], self.counters, self.last_report
         self._restore(state)
+        if self._failed_windows >= LOST_AFTER:  # the estimate is lost: from the prior again
+            self.z[self._eta] = self._prior_eta
         self._reopen(scale, reference=True)  # the history restarts here
         anchor = self._state()
         candidates = (

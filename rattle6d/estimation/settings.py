@@ -66,7 +66,8 @@ class EkfSettings(Settings):
         consistency_false_alarm: Probability that a consistent filter fails one
             window of the test.
         reinflation_growth: A failed window right after a failed one re-opens the
-            covariance this many times more.
+            covariance this many times more; the third failed window in a row
+            restarts the parameters from the prior body (the estimate is lost).
     """
 
     parameters: tuple[str, ...] | None = setting(None, choices=NAMES_6DOF, nullable=True)
@@ -76,8 +77,8 @@ class EkfSettings(Settings):
     chi2_gate: float | None = setting(None, gt=0.0, nullable=True, finite=False)
     max_consecutive_rejections: int = setting(25, ge=1, le=100000)
     twist_noise_density: tuple[float, float] = setting((2e-5, 2e-5), ge=0.0, length=(2,))
-    relinearisation_threshold: float | None = setting(0.1, gt=0.0, nullable=True)
-    relinearisation_iterations: int = setting(4, ge=1, le=50)
+    relinearisation_threshold: float | None = setting(0.3, gt=0.0, nullable=True)
+    relinearisation_iterations: int = setting(2, ge=1, le=50)
     relinearisation_window_s: float = setting(20.0, gt=0.0, le=600.0)
     consistency_window_s: float | None = setting(1.0, gt=0.0, nullable=True)
     consistency_false_alarm: float = setting(1e-6, gt=0.0, lt=0.5)
