@@ -212,6 +212,7 @@ def replay_command(args) -> dict:
             print(f"{name}: no records in {args.records} (run 'record' first)")
             continue
         closed = [closed_loop(p) for p in paths]
+        paths = [p for p, c in zip(paths, closed, strict=True) if c["status"] != "no_global_plan"]
         out[name] = {"closed_loop": closed_summary(closed), "variants": {}}
         print(f"\n{name}: {len(paths)} seeds, {out[name]['closed_loop']}")
         for vname, build in variants(sc, robot).items():

@@ -136,9 +136,10 @@ class ParameterEkf(EkfCore):
             return False
         if self._limit is not None:
             wrench = np.clip(wrench, -self._limit, self._limit)
-        if self._history is not None:
-            self._history.add_prediction(dt_s, wrench)
-        return self.propagate(wrench, dt_s, None)
+        if self._history is None:
+            return self.propagate(wrench, dt_s)
+        self._history.add_prediction(dt_s, wrench)
+        return self.propagate(wrench, dt_s, self._history.eta_lin)
 
     def predict_to(self, time_s: float, wrench_body: np.ndarray) -> bool:
         """Propagate up to ``time_s`` under ``wrench_body`` (no-op if already there)."""
@@ -215,7 +216,7 @@ class ParameterEkf(EkfCore):
         if self._window is not None and report.status != "initialised":
             failed = self._window.add(self.time_s, report.nis)
             if failed:
-                growth = self.settings.reinflation_growth ** min(self._failed_windows, 1)
+                growth = self.settings.reinflation_growth
                 self._failed_windows += 1
                 self.counters.consistency_reinflations += 1
                 self._reopen_window(growth)
@@ -225,7 +226,7 @@ class ParameterEkf(EkfCore):
         hist = self._history
         if hist is None or not self.initialised:
             return
-        if hist.due(self.eta):
+        if hist.due(self.eta, self.parameter_covariance):
             self._relinearise()
         if hist.full(self.time_s):
             self._restart_history()

@@ -10,10 +10,14 @@ run over them again with every step linearised at the newest estimate
 :math:`\eta^*` (:math:`\nu_{k+1} = \phi(\nu_k, u_k, \eta^*) + G(\eta_k - \eta^*)`),
 which is one Gauss-Newton step on the maximum a posteriori estimate over the
 window (the iterated extended Kalman smoother); a few passes converge. A pass
-is due when the estimate has moved by more than a threshold, in prior standard
-deviations, from the point the history was last linearised at (the
-"relinearisation threshold" of incremental smoothing, Kaess et al., iSAM2),
-so passes stop once the posterior is narrow and the estimate settles.
+is due when the estimate has moved by more than a threshold, in standard
+deviations of the current covariance (or of the prior), from the point the
+history was last linearised at (the "relinearisation threshold" of incremental
+smoothing, Kaess et al., iSAM2): a bias of the linearisation matters in units
+of the posterior, which shrinks as data come in. Between passes the running
+filter is linearised at that same point (as all of the history is), so no step
+is linearised at a different point from the others (the "first-estimates
+Jacobian" remedy of EKF inconsistency, Huang et al.).
 """
 
 from __future__ import annotations
@@ -88,9 +92,19 @@ class History:
         self.ops.append((0.0, twist.copy()))
         self.cost += cost
 
-    def due(self, eta: np.ndarray) -> bool:
-        """The estimate moved far enough from the linearisation point for a pass."""
-        return bool(np.max(np.abs(eta - self.eta_lin) / self.scale) > self.threshold)
+    def due(self, eta: np.ndarray, covariance: np.ndarray) -> bool:
+        """The estimate moved far enough from the linearisation point for a pass.
+
+        Far: by more than the threshold in standard deviations of the current
+        covariance (Mahalanobis), or, while the covariance is still wide, of the prior.
+        """
+        step = eta - self.eta_lin
+        if np.max(np.abs(step) / self.scale) > self.threshold:
+            return True
+        try:
+            return bool(step @ np.linalg.solve(covariance, step) > self.threshold**2)
+        except np.linalg.LinAlgError:
+            return False
 
     def full(self, time_s: float) -> bool:
         """The history spans more than the window."""

@@ -52,9 +52,10 @@ class EkfSettings(Settings):
             not model (friction, drag, disturbances), linear [m/s/sqrt(s)] and
             angular [rad/s/sqrt(s)].
         relinearisation_threshold: When the estimate has moved by more than this
-            many prior standard deviations (in some filter coordinate) from the point
-            the kept history was linearised at, the history is filtered again
-            linearised at the estimate (Gauss-Newton); none: never.
+            many standard deviations (Mahalanobis, in the current covariance; or in
+            some coordinate's prior standard deviation) from the point the kept
+            history was linearised at, the history is filtered again linearised at
+            the estimate (Gauss-Newton); none: never (a plain EKF).
         relinearisation_iterations: Most passes over the history per relinearisation.
         relinearisation_window_s: History kept for relinearisation [s]; when it is
             full it is committed (the filter goes on from its current state).
@@ -65,8 +66,9 @@ class EkfSettings(Settings):
             the current estimate; none: no test.
         consistency_false_alarm: Probability that a consistent filter fails one
             window of the test.
-        reinflation_growth: A failed window right after a failed one re-opens the
-            covariance this many times more; the third failed window in a row
+        reinflation_growth: A failed window re-opens the covariance by this many
+            times the reference one (wide: the prior has proved wrong, so it must
+            not keep the estimate near it); the third failed window in a row
             restarts the parameters from the prior body (the estimate is lost).
     """
 
@@ -77,9 +79,9 @@ class EkfSettings(Settings):
     chi2_gate: float | None = setting(None, gt=0.0, nullable=True, finite=False)
     max_consecutive_rejections: int = setting(25, ge=1, le=100000)
     twist_noise_density: tuple[float, float] = setting((2e-5, 2e-5), ge=0.0, length=(2,))
-    relinearisation_threshold: float | None = setting(0.3, gt=0.0, nullable=True)
+    relinearisation_threshold: float | None = setting(3.0, gt=0.0, nullable=True)
     relinearisation_iterations: int = setting(2, ge=1, le=50)
-    relinearisation_window_s: float = setting(20.0, gt=0.0, le=600.0)
+    relinearisation_window_s: float = setting(10.0, gt=0.0, le=600.0)
     consistency_window_s: float | None = setting(1.0, gt=0.0, nullable=True)
     consistency_false_alarm: float = setting(1e-6, gt=0.0, lt=0.5)
     reinflation_growth: float = setting(10.0, ge=1.0, le=1e6)
