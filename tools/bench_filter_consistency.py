@@ -7,8 +7,8 @@
 2. ``replay``: runs filter variants offline on the recorded streams (the shipped
    filter reproduces the closed loop exactly; the others leave out one part of the
    model: the arm modes, the relinearisation, the consistency test; "sampled prior"
-   draws the prior from its own distribution around the truth, the Bayesian NEES
-   test) and reports, per scenario and variant, the share of gated-out
+   draws the prior guess around the truth with the scenario's prior std, 2.5 sigma
+   at most) and reports, per scenario and variant, the share of gated-out
    measurements, the final NEES (mean over the seeds against its 95 % band), the
    final |z| per parameter and the largest |z| in the first 20 s.
 3. ``causes``: re-simulates one recorded seed's commands open loop with parts of the
@@ -122,18 +122,27 @@ def variants(sc, robot):
 
 
 def sampled_prior(sc, robot, seed: int) -> InertialParameters:
-    """A prior drawn from the filter's prior distribution around the truth."""
-    probe = build_estimator(sc, robot)
+    """A prior guess drawn around the truth with the scenario's prior std (named, 2.5 sigma)."""
+    names = sc.mode.parameter_names
+    std = np.array([sc.estimator.prior_std.get(n, 0.0) for n in names])
     rng = np.random.default_rng(10_000 + seed)
-    for _ in range(100):
-        eta = probe.coordinates.from_parameters(robot.parameters) + np.linalg.cholesky(
-            probe.prior_covariance
-        ) @ rng.standard_normal(probe.np_)
-        try:
-            return probe.coordinates.to_parameters(eta)
-        except Exception:  # a draw at the edge of the physical set: draw again
-            continue
+    truth = sc.mode.named_vector(robot.parameters)
+    for _ in range(1000):
+        e = rng.standard_normal(len(names))
+        if np.all(np.abs(e) <= 2.5):
+            try:
+                return full_body(sc, robot, truth + std * e)
+            except Exception:  # off the physical set: draw again
+                continue
     return robot.parameters
+
+
+def full_body(sc, robot, named: np.ndarray) -> InertialParameters:
+    """The body of a mode's named vector (planar: the robot's own out-of-plane values)."""
+    if not sc.mode.planar:
+        return InertialParameters.from_named(named)
+    guess = dict(zip(sc.mode.parameter_names, map(float, named), strict=True))
+    return replace(sc.estimator, initial_guess=guess).initial_body(robot.robot_parameters)
 
 
 def replay(path: Path, ekf: ParameterEkf) -> dict:
@@ -331,7 +340,11 @@ def main() -> None:
     ap.add_argument("--scenario", nargs="+", default=["iss_jpm_cargo"])
     ap.add_argument("--seeds", type=seed_list, default=seed_list("0-19"))
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--variants", nargs="*", default=None)
+    ap.add_argument(
+        "--variants",
+        nargs="*",
+        default=["shipped", "no arm modes", "no relinearisation", "rigid, no relinearisation"],
+    )
     ap.add_argument("--records", type=Path, default=RECORDS)
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args()

@@ -251,14 +251,9 @@ class ParameterEkf(EkfCore):
             self.z[self._eta] = self._prior_eta
         self._reopen(scale, reference=True)  # the history restarts here
         anchor = self._state()
-        candidates = (
-            [self._arm_eta]
-            if self.arm is None or self._arm_eta is None
-            else [
-                self._arm_eta,
-                None,
-            ]
-        )
+        candidates = [self._arm_eta]
+        if self.arm is not None and self._arm_eta is not None:
+            candidates.append(None)  # the empty arm
         best = None
         for arm_eta in candidates:
             self._restore(anchor)
@@ -267,7 +262,7 @@ class ParameterEkf(EkfCore):
                 self._set_arm(arm_eta)
             self.counters = EkfCounters()
             for dt_s, item in ops:
-                if dt_s > 0:
+                if dt_s > 0:  # linearised as it goes: the anchor's estimate proved wrong
                     hist.add_prediction(dt_s, item)
                     self.propagate(item, dt_s)
                 else:
