@@ -117,6 +117,13 @@ def variants(sc, robot):
         "rigid, no relinearisation": lambda seed: make(
             replace(est, relinearisation_threshold=None, consistency_window_s=None), arm=False
         ),
+        "no random walk, no twist noise": lambda seed: make(
+            replace(
+                est,
+                random_walk_std=dict.fromkeys(est.parameters or sc.mode.default_estimated, 0.0),
+                twist_noise_density=(0.0, 0.0),
+            )
+        ),
         "sampled prior": lambda seed: make(prior_body=sampled_prior(sc, robot, seed)),
     }
 
@@ -343,7 +350,13 @@ def main() -> None:
     ap.add_argument(
         "--variants",
         nargs="*",
-        default=["shipped", "no arm modes", "no relinearisation", "rigid, no relinearisation"],
+        default=[
+            "shipped",
+            "no arm modes",
+            "no relinearisation",
+            "rigid, no relinearisation",
+            "no random walk, no twist noise",
+        ],
     )
     ap.add_argument("--records", type=Path, default=RECORDS)
     ap.add_argument("--out", type=Path, default=None)
