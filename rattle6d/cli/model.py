@@ -5,15 +5,17 @@ from __future__ import annotations
 import argparse
 import json
 
-import numpy as np
+from rattle6d.cli.args import add_scenario_argument, add_set_option
 
 
 def model_command(args: argparse.Namespace) -> int:
     """Print the composite body of a scenario's robot (``--json``: one JSON object)."""
+    import numpy as np
+
     from rattle6d.model.robot import load_robot
     from rattle6d.scenario import load_scenario
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario, args.set)
     robot = load_robot(scenario.robot)
     body = robot.parameters
     if args.json:
@@ -58,6 +60,7 @@ def model_summary(robot) -> dict:
 def add_model_parser(sub) -> None:
     """Register ``model``."""
     p = sub.add_parser("model", help="print the composite body's inertial parameters")
-    p.add_argument("scenario", help="scenario TOML file")
+    add_scenario_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_set_option(p)
     p.set_defaults(func=model_command)

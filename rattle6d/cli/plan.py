@@ -11,11 +11,10 @@ import json
 import sys
 from pathlib import Path
 
-from rattle6d.cli.args import positive_float, positive_seed
+from rattle6d.cli.args import add_scenario_argument, add_set_option, positive_float, positive_seed
 from rattle6d.exceptions import Rattle6dError
-from rattle6d.planning.global_plan import GlobalPlan, PlanStatus
 
-_BAD_INPUT = (PlanStatus.INVALID_START, PlanStatus.INVALID_GOAL)
+_BAD_INPUT = ("invalid_start", "invalid_goal")
 
 
 def add_plan_parser(subparsers) -> argparse.ArgumentParser:
@@ -25,7 +24,7 @@ def add_plan_parser(subparsers) -> argparse.ArgumentParser:
         help="global kinodynamic plan of a scenario",
         description="Plan a scenario's global path (OMPL control planner) and print a summary.",
     )
-    p.add_argument("scenario", help="scenario TOML file")
+    add_scenario_argument(p)
     p.add_argument(
         "--seed", type=positive_seed, default=None, help="OMPL seed (default: global_planner.seed)"
     )
@@ -50,11 +49,12 @@ def add_plan_parser(subparsers) -> argparse.ArgumentParser:
         help="write the full plan (edges and waypoints) as JSON",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_set_option(p)
     p.set_defaults(func=plan_command)
     return p
 
 
-def plan_summary(plan: GlobalPlan) -> dict:
+def plan_summary(plan) -> dict:
     """JSON-ready summary: solved, timings, duration, length, clearance, waypoints."""
     d = plan.to_dict()
     keys = (
@@ -73,7 +73,10 @@ def plan_summary(plan: GlobalPlan) -> dict:
         "waypoint_times_s",
         "waypoints",
     )
-    return {k: d[k] for k in keys}
+    out = {k: d[k] for k in keys}
+    if "smoothing" in plan.extras:
+        out["smoothing"] = plan.extras["smoothing"]
+    return out
 
 
 def plan_command(args: argparse.Namespace) -> int:
@@ -83,7 +86,7 @@ def plan_command(args: argparse.Namespace) -> int:
     from rattle6d.scenario import load_scenario
 
     try:
-        scenario = load_scenario(args.scenario)
+        scenario = load_scenario(args.scenario, args.set)
         plan = plan_scenario(
             scenario, seed=args.seed, planner=args.planner, time_limit_s=args.time_limit
         )
@@ -107,6 +110,14 @@ def plan_command(args: argparse.Namespace) -> int:
             print(f"duration        {plan.duration_s:.1f} s")
             print(f"path length     {plan.path_length_m:.3f} m")
             print(f"min clearance   {plan.min_clearance_m:.3f} m")
+            sm = plan.extras.get("smoothing")
+            if sm:
+                print(
+                    f"post-processing {sm['status']}: length {sm['raw_length_m']:.3f} -> "
+                    f"{sm['length_m']:.3f} m, duration {sm['raw_duration_s']:.1f} -> "
+                    f"{sm['duration_s']:.1f} s (OMPL {plan.extras['ompl_solve_time_s']:.3f} s"
+                    f" + {sm['time_s']:.3f} s)"
+                )
         if args.out is not None:
             print(f"written         {args.out}")
     if plan.solved:

@@ -8,13 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rattle6d.dynamics.tracking_weights import TrackingWeights
+from rattle6d.dynamics.tracking_weights import TrackingWeights, authors_weights
 from rattle6d.settings import Settings, setting
-
-
-def _default_weights() -> TrackingWeights:
-    w = dict(position=10.0, attitude=1.0, velocity=5.0)
-    return TrackingWeights(**w, angular_velocity=1.0, force=1.0, torque=1.0, terminal=100.0)
 
 
 @dataclass(frozen=True)
@@ -28,7 +23,10 @@ class NmpcSettings(Settings):
         weights: Tracking weights (Q, R, terminal multiplier).
         max_qp_iterations: Cap on ProxQP iterations per step.
         qp_eps_abs: ProxQP absolute tolerance.
-        time_budget_s: A step taking longer than this is discarded (fallback "late").
+        time_budget_s: A step taking longer than this is discarded (fallback "late"): a
+            safety net, one control period by default (a step is bounded by
+            construction: one linearisation, a capped QP, ~1 ms), so a merely slow
+            machine flies the same commands; each late step is listed in the summary.
         max_shifted_fallback_steps: Consecutive fallback steps served from the shifted
             previous input sequence before the braking law takes over.
         braking_speed_mps: Speed at which the braking law saturates the force [m/s].
@@ -42,10 +40,10 @@ class NmpcSettings(Settings):
     rate_hz: float = setting(10.0, gt=0.0, le=1000.0)
     horizon_steps: int = setting(20, ge=1, le=500)
     dt_s: float = setting(0.1, gt=0.0, le=10.0)
-    weights: TrackingWeights = setting(factory=_default_weights)
+    weights: TrackingWeights = setting(factory=authors_weights)
     max_qp_iterations: int = setting(200, ge=1, le=100000)
     qp_eps_abs: float = setting(1e-7, gt=0.0, le=1.0)
-    time_budget_s: float = setting(0.05, gt=0.0, le=60.0)
+    time_budget_s: float = setting(0.1, gt=0.0, le=60.0)
     max_shifted_fallback_steps: int = setting(5, ge=0, le=1000)
     braking_speed_mps: float = setting(0.02, gt=0.0)
     braking_rate_radps: float = setting(0.02, gt=0.0)

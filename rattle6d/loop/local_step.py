@@ -10,12 +10,13 @@ import numpy as np
 
 from rattle6d.dynamics.state import quat_xyzw_from_rotation, rotation_from_quat_xyzw
 from rattle6d.estimation.ekf import Estimate, ParameterEkf
-from rattle6d.loop.world_constraints import plan_is_free
+from rattle6d.loop.precision import body_scales
 from rattle6d.planning.gamma import GammaSchedule, build_gamma_schedule
 from rattle6d.planning.global_plan import GlobalPlan
 from rattle6d.planning.kinorrt import KinoPlanner
 from rattle6d.planning.local.outcome import Fallback
 from rattle6d.planning.local.planner import LocalPlanner
+from rattle6d.planning.local_plan_check import local_plan_is_free
 from rattle6d.scenario.scenario import Scenario
 
 
@@ -30,6 +31,7 @@ class LocalResult:
         fallback: The plan is a fallback (global plan segment), not a fresh solve.
         status: Solver status text.
         gamma: Information weight used.
+        deadline_misses: Solves abandoned at the replan's wall-time budget.
     """
 
     states: np.ndarray
@@ -38,6 +40,7 @@ class LocalResult:
     fallback: bool
     status: str
     gamma: float
+    deadline_misses: int = 0
 
 
 class LocalStep:
@@ -101,7 +104,11 @@ class LocalStep:
         if self._schedule is not None and self._schedule_horizon == horizon_s:
             return
         prior_std = np.sqrt(np.diag(self._named_covariance_prior()))[self._est_index]
-        self._schedule = build_gamma_schedule(self.settings.gamma, horizon_s, prior_std)
+        guess = self._ekf.coordinates.reference.as_dict()
+        scale = body_scales({n: guess[n] for n in self.mode.parameter_names}, self._ekf.names)
+        self._schedule = build_gamma_schedule(
+            self.settings.gamma, horizon_s, prior_std, np.array(list(scale.values()))
+        )
         self._schedule_horizon = horizon_s
 
     # ---- planning ------------------------------------------------------------------------
@@ -125,12 +132,16 @@ class LocalStep:
         if plan.fallback_used not in (None, Fallback.GAMMA_ZERO):
             # the planner's own fallbacks (shifted previous plan, braking, hold) would stall
             # the robot; the global segment is dynamically feasible and collision checked
-            return LocalResult(*segment, ms, True, f"{plan.status.value}: global segment", gamma)
+            why = f"{plan.status.value}: global segment"
+            return LocalResult(*segment, ms, True, why, gamma, plan.deadline_misses)
         if not self._is_free(plan.states):
             self.rejected_unsafe += 1
-            return LocalResult(*segment, ms, True, "unsafe plan: global segment", gamma)
+            why = "unsafe plan: global segment"
+            return LocalResult(*segment, ms, True, why, gamma, plan.deadline_misses)
         status = plan.fallback_used.value if plan.fallback_used else plan.status.value
-        return LocalResult(plan.states, plan.inputs, ms, not plan.success, status, plan.gamma)
+        return LocalResult(
+            plan.states, plan.inputs, ms, not plan.success, status, plan.gamma, plan.deadline_misses
+        )
 
     def planner_inputs(self, t_s: float, x_now: np.ndarray, gplan: GlobalPlan, estimate: Estimate):
         """What the loop hands the local planner at ``t_s``.
@@ -166,9 +177,8 @@ class LocalStep:
         return 0.5 * (cov + cov.T)
 
     def _is_free(self, states: np.ndarray) -> bool:
-        gp = self._gplanner
-        n = self.mode.n_lin
-        return plan_is_free(gp.collision, states[:, :n], n, gp.z_plane_m, gp.step_m)
+        """The exact parts at the planned attitudes, the planner's margin, motion covered."""
+        return local_plan_is_free(self._gplanner, states)
 
     def deviation_m(self, gplan: GlobalPlan, x_now: np.ndarray) -> float:
         """Distance of the robot from the rest of the global plan [m]."""

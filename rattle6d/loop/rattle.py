@@ -7,6 +7,12 @@ EKF with the command that was applied; a local plan is made every replan
 period towards the global waypoint one local horizon ahead; the estimate is
 pushed into planner and controller every model-update period, and into the
 global planner on a replan (a scripted obstacle, or the robot leaving the plan).
+
+Localization loss: the loop's state is the latest measurement, propagated with
+the prediction model and the applied commands while none arrives. Once it is
+older than ``run.stale_measurement_s`` the robot is held: no new local plans,
+the controller tracks a rest state at the predicted stopping point; the first
+measurement afterwards ends the hold and triggers a local replan.
 """
 
 from __future__ import annotations
@@ -16,16 +22,20 @@ from collections.abc import Callable
 
 import numpy as np
 
+from rattle6d.control.result import ControlStatus
 from rattle6d.dynamics.state import position3, rotation_world_body, velocity_world
-from rattle6d.estimation.crlb import efficiency, posterior_crlb
 from rattle6d.estimation.ekf import Estimate
+from rattle6d.exceptions import ScenarioError
 from rattle6d.loop.components import Components, build_components, build_local_planner
+from rattle6d.loop.consistency import crlb_efficiency, final_nees
+from rattle6d.loop.excitation import ExcitationReference
 from rattle6d.loop.local_step import LocalStep
 from rattle6d.loop.reference import tracking_reference
 from rattle6d.loop.trace import LoopCounters, LoopOutcome, LoopTrace
+from rattle6d.planning.local_plan_check import local_plan_is_free
 from rattle6d.scenario.scenario import Scenario
 
-Progress = Callable[[float, str, Estimate], None]
+Progress = Callable[[float, float, str, Estimate], None]
 Inject = Callable[[str, float], bool]
 
 
@@ -36,7 +46,8 @@ class RattleLoop:
         components: The layers (:func:`rattle6d.loop.components.build_components`).
         seed: The run's seed (offsets the global planner's seed).
         nominal: ``True`` runs with gamma = 0 everywhere (the comparison baseline).
-        progress: Called every control step with (time, phase, estimate).
+        progress: Called every control step with (time, planned end time, phase,
+            estimate); the planned end is the global plan's, updated on replans.
         inject: Test hook: ``inject(what, t)`` returning True makes the named layer
             fail at that step (``"local"``, ``"nmpc"``, ``"measurement"``).
     """
@@ -62,7 +73,11 @@ class RattleLoop:
         self.est_index = self.mode.parameter_indices(c.estimator.names)
         self.prior = c.estimator.coordinates.reference
         self.theta_used = c.estimator.estimate().named.copy()
-        self.x_meas = c.simulator.measure().state
+        first = c.simulator.measure()
+        self.x_meas = first.state
+        self.x_est = first.state if first.valid else c.simulator.state.copy()
+        self.last_valid_s = 0.0
+        self.hold_ref: np.ndarray | None = None
         self.gplan = None
         self.local: LocalStep | None = None
         self.plan_t0 = 0.0
@@ -82,6 +97,7 @@ class RattleLoop:
         if not self.gplan.solved:
             return self._outcome("no_global_plan", None, wall0, time.perf_counter() - wall0)
         self.trace.global_plans.append(self._positions3(self.gplan.waypoints[:, :n]))
+        self.planned_end_s = self.gplan.duration_s
         self.local = LocalStep(
             s,
             self.gplanner,
@@ -89,6 +105,8 @@ class RattleLoop:
             lambda gp: build_local_planner(s, c.robot, gp),
             nominal=self.nominal,
         )
+        if s.run.excitation.duration_s > 0:
+            self._excite_first(x0)
         setup_s = time.perf_counter() - wall0  # models, solvers and the first global plan
         status, t_goal = "timeout", None
         k = 0
@@ -101,7 +119,8 @@ class RattleLoop:
             if t >= self.next_model_update - 1e-9:
                 self.theta_used = c.estimator.estimate().named.copy()
                 self.next_model_update += s.run.model_update_period_s
-            if t >= self.next_local - 1e-9:
+            self._check_staleness(t)
+            if t >= self.next_local - 1e-9 and self.hold_ref is None:
                 self._local_plan(t)
             u = self._control(t, ctrl_dt)
             self._simulate_and_estimate(t, u, u_prev, ctrl_dt)
@@ -117,7 +136,8 @@ class RattleLoop:
                 status, t_goal = "reached", c.simulator.time_s
                 break
             if self.progress is not None:
-                self.progress(c.simulator.time_s, "info" if gamma > 0 else "track", est)
+                phase = self._phase(c.simulator.time_s, gamma)
+                self.progress(c.simulator.time_s, self.planned_end_s, phase, est)
         return self._outcome(status, t_goal, wall0, setup_s)
 
     # ---- phases -------------------------------------------------------------------------------
@@ -147,11 +167,13 @@ class RattleLoop:
         )
         if new_plan.solved:
             self.gplan = new_plan
+            self.planned_end_s = t + new_plan.duration_s
             self.local.replace_global_planner(self.gplanner)
             self.trace.global_plans.append(self._positions3(new_plan.waypoints[:, :n]))
             self.next_local = t  # replan locally on the new global plan now
         else:
             self.counters.global_failures += 1
+            self.counters.events.append((t, f"global replan failed: {new_plan.message}"))
             if new_obstacles:
                 self.local.replace_global_planner(self.gplanner)  # respect the new world
 
@@ -159,32 +181,98 @@ class RattleLoop:
         c = self.c
         fail = self.inject is not None and self.inject("local", t)
         result = self.local.plan(
-            t, self._safe_state(), self.gplan, self.theta_used, c.estimator.estimate(), fail=fail
+            t, self.x_est, self.gplan, self.theta_used, c.estimator.estimate(), fail=fail
         )
         self.counters.local_plan_ms.append(result.solve_ms)
         self.counters.local_fallbacks += int(result.fallback)
+        if result.deadline_misses:
+            self.counters.local_deadline_misses += result.deadline_misses
+            self.counters.events.append(
+                (t, f"local plan abandoned at its deadline ({result.status})")
+            )
         self.plan_t0, self.plan_states, self.plan_inputs = t, result.states, result.inputs
         self.trace.local_plans.append(self._positions3(result.states[:, : self.mode.n_lin]))
         self.trace.local_plan_t0_s.append(t)
         self.next_local = t + self.scenario.local_planner.replan_period_s
 
+    def _phase(self, t: float, gamma: float) -> str:
+        if self.hold_ref is not None:
+            return "hold"
+        if t < self.scenario.run.excitation.duration_s:
+            return "excite"
+        return "info" if gamma > 0 else "track"
+
+    def _excite_first(self, x0: np.ndarray) -> None:
+        """The identification manoeuvre as the first plan; the transfer starts at its end."""
+        c, s = self.c, self.scenario
+        ref = ExcitationReference(s.run.excitation, self.mode, s.limits, x0, self.theta_used)
+        bound = s.limits.wrench_bound(self.mode)
+        states, inputs = ref.plan(c.dynamics, self.theta_used, s.local_planner.dt_s, bound)
+        if not local_plan_is_free(self.gplanner, states):
+            raise ScenarioError(
+                "run.excitation: the manoeuvre around the start leaves free space "
+                f"(peak offsets {np.round(ref.amplitude, 3).tolist()} m / rad); "
+                "lower max_offset_m or max_angle_rad"
+            )
+        self.plan_t0, self.plan_states, self.plan_inputs = 0.0, states, inputs
+        self.trace.local_plans.append(self._positions3(states[:, : self.mode.n_lin]))
+        self.trace.local_plan_t0_s.append(0.0)
+        self.next_local = ref.duration_s
+        self.planned_end_s += ref.duration_s
+
+    def _check_staleness(self, t: float) -> None:
+        """Enter the hold when localization is stale, leave it when it is back."""
+        c, counters = self.c, self.counters
+        stale_s = t - self.last_valid_s
+        counters.max_stale_s = max(counters.max_stale_s, stale_s)
+        if stale_s > self.scenario.run.stale_measurement_s:
+            if self.hold_ref is None:
+                counters.sensor_outages += 1
+                counters.events.append((t, "hold: localization stale"))
+                self.hold_ref = self._stopping_state(self.x_est)
+            counters.hold_s += c.controller.settings.period_s
+        elif self.hold_ref is not None:
+            counters.events.append((t, "resume: localization back"))
+            self.hold_ref = None
+            self.next_local = t  # a fresh local plan from the measured state
+
+    def _stopping_state(self, x: np.ndarray) -> np.ndarray:
+        """Rest state where braking at 80 % of the force authority from ``x`` ends."""
+        mode = self.mode
+        v_world = velocity_world(mode, x)
+        speed = float(np.linalg.norm(v_world))
+        mass = float(self.theta_used[0])
+        accel = 0.8 * min(self.scenario.limits.force_body_N[: mode.n_lin]) / mass
+        rest = np.array(x, dtype=float)
+        if speed > 0:
+            rest[mode.position] += v_world * speed / (2 * accel)
+        rest[mode.twist] = 0.0
+        return rest
+
     def _control(self, t: float, ctrl_dt: float) -> np.ndarray:
         c = self.c
-        x_ref, u_ref = tracking_reference(
-            c.dynamics,
-            self.plan_states,
-            self.plan_inputs,
-            self.scenario.local_planner.dt_s,
-            t - self.plan_t0,
-            c.controller.n,
-            c.controller.settings.dt_s,
-        )
+        if self.hold_ref is not None:
+            x_ref = np.tile(self.hold_ref, (c.controller.n + 1, 1))
+            u_ref = np.zeros((c.controller.n, c.dynamics.nu))
+        else:
+            x_ref, u_ref = tracking_reference(
+                c.dynamics,
+                self.plan_states,
+                self.plan_inputs,
+                self.scenario.local_planner.dt_s,
+                t - self.plan_t0,
+                c.controller.n,
+                c.controller.settings.dt_s,
+            )
         theta = self.theta_used
         if self.inject is not None and self.inject("nmpc", t):
             theta = np.full_like(theta, np.nan)
-        step = c.controller.step(self._safe_state(), x_ref, u_ref, theta)
+        step = c.controller.step(self.x_est, x_ref, u_ref, theta)
         self.counters.nmpc_ms.append(step.solve_time_s * 1e3)
         self.counters.nmpc_fallbacks += int(bool(step.fallback))
+        if step.status is ControlStatus.LATE:
+            self.counters.nmpc_late += 1
+            self.counters.events.append((t, f"NMPC step late ({step.solve_time_s * 1e3:.0f} ms)"))
         return np.asarray(step.u_body, dtype=float)
 
     def _simulate_and_estimate(self, t: float, u, u_prev, ctrl_dt: float) -> None:
@@ -192,6 +280,7 @@ class RattleLoop:
         ekf, truth = c.estimator, c.simulator
         ekf.predict_to(t, u_prev)  # the previous command acted up to now
         n_events = len(truth.events)
+        fresh = False
         for m in truth.step(u, ctrl_dt):
             twist = m.twist_body if m.valid else None
             if (
@@ -206,9 +295,14 @@ class RattleLoop:
             self.counters.skipped_measurements += int(report.status == "missing")
             if m.valid:
                 self.x_meas = m.state
+                self.last_valid_s, fresh = m.time_s, True
                 tr.sensor_t_s.append(m.time_s)
                 tr.sensor_twist.append(m.twist_body.copy())
                 tr.sensor_u.append(u.copy())
+        if fresh:
+            self.x_est = np.asarray(self.x_meas, dtype=float)
+        else:  # no localization this period: propagate with the model and the command
+            self.x_est = c.dynamics.step_numeric(self.x_est, u, self.theta_used, ctrl_dt)
         if len(truth.events) > n_events:
             # a scripted grasp / release / swap: the robot knows, learning starts again
             ekf.reinflate(scale=1.0)
@@ -246,51 +340,17 @@ class RattleLoop:
         )
 
     # ---- helpers ------------------------------------------------------------------------------
-    def _safe_state(self) -> np.ndarray:
-        """The measurement, or (before the first valid one) the known start state."""
-        x = np.asarray(self.x_meas, dtype=float)
-        return x if np.all(np.isfinite(x)) else np.asarray(self.c.simulator.state, dtype=float)
-
     def _positions3(self, p: np.ndarray) -> np.ndarray:
         p = np.asarray(p, dtype=float)
         return p.copy() if p.shape[1] == 3 else np.column_stack([p, np.zeros(len(p))])
-
-    def _crlb_efficiency(self) -> float:
-        """tr(P_final) / tr(posterior CRLB) along the executed trajectory (nan if unavailable).
-
-        The bound runs the filter's Riccati recursion on the measured twists and the
-        commands (Tichavsky's posterior CRLB, :func:`rattle6d.estimation.crlb.posterior_crlb`),
-        so 1 means the filter extracts all the information its noise model allows.
-        """
-        ekf, truth, tr = self.c.estimator, self.c.simulator, self.trace
-        if len(tr.sensor_t_s) < 2 or truth.events:
-            return float("nan")  # no data, or the truth changed: no single bound applies
-        try:
-            t = np.asarray(tr.sensor_t_s)
-            bound = posterior_crlb(
-                ekf.mode,
-                self.prior,
-                ekf.settings,
-                ekf.noise,
-                np.asarray(tr.sensor_twist),
-                np.asarray(tr.sensor_u)[1:],
-                np.diff(t),
-                truth.parameters,
-            )
-            return efficiency(ekf.estimate().covariance, bound, tuple(ekf.names)).total
-        except Exception:
-            return float("nan")
 
     def _outcome(self, status, t_goal, wall0: float, setup_s: float) -> LoopOutcome:
         c = self.c
         loop_s = time.perf_counter() - wall0 - setup_s
         eff = nees = float("nan")
         if status != "no_global_plan":
-            eff = self._crlb_efficiency()
-            try:
-                nees = float(c.estimator.nees(c.simulator.parameters))
-            except Exception:
-                nees = float("nan")
+            eff = crlb_efficiency(c.estimator, c.simulator, self.trace, self.prior)
+            nees = final_nees(c.estimator, c.simulator)
         return LoopOutcome(
             status,
             t_goal,
@@ -323,7 +383,7 @@ def run_loop(
         scenario: The scenario.
         seed: Seed of the simulator noise and of the global planner.
         nominal: ``True`` runs with gamma = 0 everywhere (the comparison baseline).
-        progress: Called every control step with (time, phase, estimate).
+        progress: Called every control step with (time, planned end, phase, estimate).
         inject: Test hook making a layer fail (see :class:`RattleLoop`).
 
     Returns:

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rattle6d.files import write_json_atomic
+from rattle6d.files import write_folder_atomic, write_json_atomic
+from rattle6d.loop.precision import precision_targets, time_to_precision
 from rattle6d.loop.trace import LoopOutcome
 from rattle6d.scenario import Scenario
 
@@ -82,22 +83,23 @@ class RunResult:
     def write(self, out_dir: Path | str, figures: bool = True) -> Path:
         """Write summary.json, log.npz, estimates.png, trajectory.png and scene.html.
 
-        Each file is written atomically; the summary last, so a directory with a
-        ``summary.json`` always holds a complete run.
+        The folder is replaced as a whole (:func:`rattle6d.files.write_folder_atomic`):
+        after any interruption it holds either the earlier run or this one, complete.
         """
         from rattle6d.viz import build_scene_html, plot_estimates, plot_trajectory
 
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
         log = self.run_log()
-        log.save_npz(out / "log.npz")
-        if figures:
-            robot = self.outcome.robot
-            plot_estimates(log, out / "estimates.png")
-            plot_trajectory(log, self.scenario, robot, out / "trajectory.png")
-            build_scene_html(log, self.scenario, robot, out / "scene.html")
-        write_json_atomic(out / "summary.json", self.summary)
-        return out
+
+        def fill(folder: Path) -> None:
+            log.save_npz(folder / "log.npz")
+            if figures:
+                robot = self.outcome.robot
+                plot_estimates(log, folder / "estimates.png")
+                plot_trajectory(log, self.scenario, robot, folder / "trajectory.png")
+                build_scene_html(log, self.scenario, robot, folder / "scene.html")
+            write_json_atomic(folder / "summary.json", self.summary)
+
+        return write_folder_atomic(out_dir, fill)
 
 
 def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool) -> dict:
@@ -114,9 +116,17 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
     dt = 1.0 / scenario.controller.rate_hz
     fuel = float(np.sum(np.linalg.norm(u[:, :nlin], axis=1)) * dt) if len(u) else 0.0
     nees = est_nees(outcome)
+    targets = precision_targets(theta_true, scenario.run.precision_fraction) if theta_true else {}
+    reached = (
+        time_to_precision(np.asarray(tr.t_s, dtype=float), np.asarray(tr.theta_std), names, targets)
+        if targets
+        else {}
+    )
+    t_all = max(reached.values()) if reached and None not in reached.values() else None
     return {
         "scenario": scenario.name,
         "scenario_file": str(Path(scenario.source).resolve()) if scenario.source else None,
+        "overrides": list(scenario.overrides),
         "seed": seed,
         "status": outcome.status,
         "reached_goal": outcome.status == "reached",
@@ -129,6 +139,13 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
         "theta_std": {n: v[1] for n, v in values.items()},
         "nees": nees,
         "crlb_efficiency": outcome.crlb_efficiency,
+        "precision_target_std": targets,
+        "time_to_precision_s": reached,
+        # every parameter at its target (None while any is not), and the fuel spent by then
+        "time_to_precision_all_s": t_all,
+        "fuel_to_precision_Ns": (
+            None if t_all is None else _fuel_until(tr.t_s, u[:, :nlin], dt, t_all)
+        ),
         "min_clearance_m": float(np.min(tr.clearance_m)) if tr.clearance_m else None,
         "wall_time_s": outcome.wall_time_s,
         "setup_s": outcome.setup_s,
@@ -141,15 +158,29 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
         "nmpc_ms": _stats(c.nmpc_ms),
         "fallbacks": {
             "local_plan": c.local_fallbacks,
+            "local_plan_deadline": c.local_deadline_misses,
             "nmpc": c.nmpc_fallbacks,
+            "nmpc_late": c.nmpc_late,
             "global_replans": c.global_replans,
             "global_replan_failures": c.global_failures,
             "rejected_measurements": c.rejected_measurements,
             "skipped_measurements": c.skipped_measurements,
             "payload_changes": c.payload_changes,
         },
+        "localization": {
+            "outages": c.sensor_outages,
+            "hold_s": c.hold_s,
+            "max_stale_s": c.max_stale_s,
+        },
+        "events": [{"time_s": t, "event": what} for t, what in c.events],
         "estimator_counters": _counters(est),
     }
+
+
+def _fuel_until(t_s: list[float], force: np.ndarray, dt_s: float, until_s: float) -> float:
+    """Integral of the force norm over the control steps that end by ``until_s`` [N s]."""
+    done = np.asarray(t_s, dtype=float) <= until_s + 1e-9
+    return float(np.sum(np.linalg.norm(force[done], axis=1)) * dt_s)
 
 
 def est_nees(outcome: LoopOutcome) -> float | None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rattle6d.exceptions import SettingsError
+from rattle6d.loop.excitation import ExcitationSettings
 from rattle6d.settings import Settings, setting
 from rattle6d.world.geometry import Obstacle
 
@@ -39,6 +40,15 @@ class RunSettings(Settings):
             [m/s] (position: the goal's tolerance).
         clearance_check_period_s: Period of the exact clearance check of the true
             robot against the world [s] (a negative clearance ends the run).
+        stale_measurement_s: Localization older than this puts the robot in hold [s]:
+            no new local plans, the state is propagated from the last measurement with
+            the applied commands, and the controller brings the robot to rest; the
+            loop resumes (with a new local plan) when measurements return.
+        precision_fraction: Target standard deviation of each parameter, as a
+            fraction of its scale (mass; radius of gyration for the CoM; mean
+            principal inertia for the inertia), for the summary's time to precision.
+        excitation: An identification manoeuvre around the start before the
+            transfer (off by default; the classical alternative to RATTLE).
         obstacle_events: Obstacles scripted to appear.
     """
 
@@ -47,6 +57,9 @@ class RunSettings(Settings):
     replan_deviation_m: float = setting(0.3, gt=0.0, le=100.0)
     goal_speed_tolerance_mps: float = setting(0.02, gt=0.0, le=10.0)
     clearance_check_period_s: float = setting(0.5, gt=0.0, le=60.0)
+    stale_measurement_s: float = setting(0.5, gt=0.0, le=60.0)
+    precision_fraction: float = setting(0.01, gt=0.0, le=1.0)
+    excitation: ExcitationSettings = setting(factory=ExcitationSettings)
     obstacle_events: tuple[ObstacleEvent, ...] = setting(())
 
     def check(self) -> None:

@@ -40,12 +40,18 @@ class LoopCounters:
     local_plan_ms: list[float] = field(default_factory=list)
     nmpc_ms: list[float] = field(default_factory=list)
     local_fallbacks: int = 0
+    local_deadline_misses: int = 0
     nmpc_fallbacks: int = 0
+    nmpc_late: int = 0
     global_replans: int = 0
     global_failures: int = 0
     rejected_measurements: int = 0
     skipped_measurements: int = 0
     payload_changes: int = 0
+    sensor_outages: int = 0
+    hold_s: float = 0.0
+    max_stale_s: float = 0.0
+    events: list[tuple[float, str]] = field(default_factory=list)
 
 
 @dataclass

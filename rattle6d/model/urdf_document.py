@@ -29,15 +29,17 @@ def load_document(path: Path, fragment: bool = False) -> yourdfpy.URDF:
     if not path.is_file():
         raise URDFError(f"{path}: URDF file not found")
     try:
-        ElementTree.parse(path)
+        tree = ElementTree.parse(path)
     except ElementTree.ParseError as err:
         raise URDFError(f"{path}: malformed XML ({err})") from None
+    check_numbers(path, tree.getroot())
     try:
         doc = yourdfpy.URDF.load(str(path), build_scene_graph=not fragment, load_meshes=False)
     except Exception as err:  # yourdfpy raises assorted types on bad content
         raise URDFError(f"{path}: invalid URDF ({type(err).__name__}: {err})") from None
     if not doc.robot.links:
         raise URDFError(f"{path}: URDF has no <link>")
+    check_joint_links(path, doc, fragment)
     for link in doc.robot.links:
         for geom in [*link.collisions, *link.visuals]:
             if geom.geometry is not None and geom.geometry.mesh is not None:
@@ -47,6 +49,71 @@ def load_document(path: Path, fragment: bool = False) -> yourdfpy.URDF:
                 )
         check_link_inertial(path, link)
     return doc
+
+
+def check_joint_links(path: Path, doc: yourdfpy.URDF, fragment: bool) -> None:
+    """Joints join links of this file: each child defined here, no link twice a child.
+
+    In a full robot each parent is defined here too; a fragment's may be the robot's.
+    """
+    links = {link.name for link in doc.robot.links}
+    children: set[str] = set()
+    for joint in doc.robot.joints:
+        if joint.child not in links:
+            raise URDFError(
+                f"{path}: joint '{joint.name}' has child link '{joint.child}', which this "
+                f"file does not define (links: {', '.join(sorted(links))})"
+            )
+        if joint.child in children:
+            raise URDFError(f"{path}: link '{joint.child}' is the child of two joints")
+        children.add(joint.child)
+        if not fragment and joint.parent not in links:
+            raise URDFError(
+                f"{path}: joint '{joint.name}' has parent link '{joint.parent}', which this "
+                "file does not define"
+            )
+
+
+#: Numeric attributes of URDF elements, and whether they must be > 0.
+_NUMERIC = {
+    "xyz": False,
+    "rpy": False,
+    "size": True,
+    "radius": True,
+    "length": True,
+    "value": True,
+    "ixx": False,
+    "ixy": False,
+    "ixz": False,
+    "iyy": False,
+    "iyz": False,
+    "izz": False,
+    "lower": False,
+    "upper": False,
+    "effort": False,
+    "velocity": False,
+}
+
+
+def check_numbers(path: Path, root: ElementTree.Element) -> None:
+    """Every numeric attribute is a finite number (sizes and masses > 0).
+
+    Raises:
+        URDFError: Naming the element, the attribute and its value.
+    """
+    for element in root.iter():
+        for key, text in element.attrib.items():
+            if key not in _NUMERIC:
+                continue
+            try:
+                values = [float(v) for v in text.split()]
+            except ValueError:
+                values = []
+            where = f'{path}: <{element.tag} {key}="{text}">'
+            if not values or not all(np.isfinite(values)):
+                raise URDFError(f"{where} must hold finite numbers")
+            if _NUMERIC[key] and not all(v > 0 for v in values):
+                raise URDFError(f"{where} must be > 0")
 
 
 def check_link_inertial(path: Path, link: yourdfpy.Link) -> None:

@@ -56,6 +56,34 @@ def test_estimates_improve_on_the_prior(short_run, short_scenario):
     assert s["nees"] is not None and s["nees"] < 20
 
 
+def test_time_to_precision_is_read_off_the_logged_std(short_run):
+    result, _ = short_run
+    s, log = result.summary, result.run_log()
+    for j, name in enumerate(log.param_names):
+        target, t_hit = s["precision_target_std"][name], s["time_to_precision_s"][name]
+        if t_hit is None:
+            assert log.theta_std[-1, j] > target, name
+            continue
+        after = log.t_s >= t_hit - 1e-12
+        assert np.all(log.theta_std[after, j] <= target), name
+        assert log.theta_std[~after, j][-1] > target or t_hit == log.t_s[0], name
+    times = list(s["time_to_precision_s"].values())
+    assert s["time_to_precision_all_s"] == (None if None in times else max(times))
+    # a looser target, reached by every parameter: the fuel summed up to that step
+    from dataclasses import replace
+
+    from rattle6d.loop.result import summarise
+
+    loose = replace(result.scenario, run=replace(result.scenario.run, precision_fraction=0.1))
+    s = summarise(result.outcome, loose, result.seed, nominal=False)
+    assert s["time_to_precision_all_s"] is not None
+    done = log.t_s <= s["time_to_precision_all_s"] + 1e-9
+    dt = 1.0 / result.scenario.controller.rate_hz
+    expected = np.sum(np.linalg.norm(log.u_cmd[done, :2], axis=1)) * dt
+    assert s["fuel_to_precision_Ns"] == pytest.approx(expected, rel=1e-12)
+    assert s["fuel_to_precision_Ns"] < s["fuel_Ns"]
+
+
 def test_every_output_file_exists_and_parses(short_run):
     result, out = short_run
     summary = json.loads((out / "summary.json").read_text())
@@ -185,7 +213,7 @@ def test_payload_grasped_mid_run_restarts_learning(tmp_path):
         )
         + """
 [[simulator.payload_changes]]
-time_s = 6.0
+time_s = 3.0
 payload = "granite_payload.urdf"
 """
     )
@@ -199,12 +227,34 @@ payload = "granite_payload.urdf"
     tr = result.outcome.trace
     t = np.asarray(tr.t_s)
     m_true = np.asarray(tr.theta_true)[:, 0]
-    assert m_true[t < 5.9].max() == pytest.approx(19.568, abs=1e-3)
+    assert m_true[t < 2.9].max() == pytest.approx(19.568, abs=1e-3)
     assert m_true[-1] == pytest.approx(31.368, abs=1e-3)
     m_est = np.asarray(tr.theta_est)[:, 0]
     std = np.asarray(tr.theta_std)[:, 0]
-    before = np.argmax(t >= 5.9)
-    after = np.argmax(t >= 6.2)
+    before = np.argmax(t >= 2.9)
+    after = np.argmax(t >= 3.2)
     assert std[after] > 5 * std[before]  # covariance re-opened at the grasp
     assert abs(m_est[before] - 19.568) / 19.568 < 0.05  # learnt the robot alone first
     assert abs(m_est[-1] - 31.368) / 31.368 < 0.03  # then the robot with its payload
+
+
+def test_localization_outage_holds_the_robot_at_rest_then_reaches_the_goal():
+    """10 s without a single measurement: the loop stops the robot, then resumes."""
+    scenario = rattle6d.load_scenario("granite_short", ["simulator.sensors.outages=[[4.0, 10.0]]"])
+    result = rattle6d.run(scenario, seed=0)
+    s = result.summary
+    assert s["status"] == "reached", s["status"]
+    assert s["min_clearance_m"] > 0
+    loc = s["localization"]
+    assert loc["outages"] == 1 and 9.0 <= loc["hold_s"] <= 10.0
+    assert loc["max_stale_s"] == pytest.approx(10.0, abs=0.1)
+    (t_hold, what_hold), (t_resume, what_resume) = [(e["time_s"], e["event"]) for e in s["events"]]
+    assert what_hold.startswith("hold") and what_resume.startswith("resume")
+    assert 4.0 < t_hold <= 4.0 + scenario.run.stale_measurement_s + 0.11
+    assert 14.0 <= t_resume <= 14.2
+    tr = result.outcome.trace
+    t = np.asarray(tr.t_s)
+    speed = np.linalg.norm(np.asarray(tr.x_true)[:, 3:5], axis=1)
+    at_rest = (t > t_hold + 3.0) & (t < t_resume)
+    assert np.median(speed[at_rest]) < 0.015  # brought to a controlled stop
+    assert any(t0 >= t_resume for t0 in tr.local_plan_t0_s)  # replanned on resuming

@@ -7,7 +7,7 @@ from typing import Literal
 
 import numpy as np
 
-from rattle6d.dynamics.tracking_weights import TrackingWeights
+from rattle6d.dynamics.tracking_weights import TrackingWeights, authors_weights
 from rattle6d.exceptions import SettingsError
 from rattle6d.model.mode import NAMES_6DOF, ModeSpec
 from rattle6d.planning.gamma import GammaSettings
@@ -28,12 +28,6 @@ DEFAULT_STD_FLOOR = {
     "Ixz": 0.002,
     "Iyz": 0.002,
 }
-
-
-def _default_weights() -> TrackingWeights:
-    # the RATTLE authors' W_x = [10 (position), 5 (velocity), 1, ...], W_u = 1, W_N = 100
-    w = dict(position=10.0, attitude=1.0, velocity=5.0)
-    return TrackingWeights(**w, angular_velocity=1.0, force=1.0, torque=1.0, terminal=100.0)
 
 
 @dataclass(frozen=True)
@@ -96,12 +90,23 @@ class LocalPlannerSettings(Settings):
             ``tools/bench_local.py`` before setting it.
         cold_capped_mu_init: Initial barrier of that capped cold solve.
         expand: Expand the NLP to SX before solving (faster evaluations).
+        compile: Generate C for the NLP stage by stage, compile it with gcc once per
+            machine and load fatrop's solvers from it (:mod:`rattle6d.solver_store`:
+            setup ~0.1 s instead of seconds, solves ~3x faster); without gcc or a
+            writable cache, or with ipopt, the NLP is built in memory (same problem,
+            CasADi's virtual machine; solutions agree to rounding).
+        time_budget_fraction: Wall-time budget of one replan, as a fraction of
+            ``replan_period_s``: every solve runs where it can be abandoned
+            (:mod:`rattle6d.deadline`) and a replan out of time returns its fallback.
+            A safety net for a solver that hangs (fatrop has no time limit of its
+            own); normal solves stay far below it, so it never changes a result on a
+            merely slow machine.
     """
 
     dt_s: float = setting(0.3, gt=0.0, le=60.0)
     horizon_steps: int = setting(40, ge=2, le=500)
     replan_period_s: float = setting(12.0, gt=0.0, le=3600.0)
-    weights: TrackingWeights = setting(factory=_default_weights)
+    weights: TrackingWeights = setting(factory=authors_weights)
     gamma: GammaSettings = setting(factory=GammaSettings)
     criterion: Literal["A", "D", "E"] = setting("A", choices=("A", "D", "E"))
     info_weights: dict[str, float] | None = setting(None, keys=NAMES_6DOF, ge=0.0, nullable=True)
@@ -132,6 +137,13 @@ class LocalPlannerSettings(Settings):
     cold_iteration_cap: int = setting(0, ge=0)
     cold_capped_mu_init: float = setting(0.01, gt=0.0)
     expand: bool = setting(True)
+    compile: bool = setting(True)
+    time_budget_fraction: float = setting(0.5, gt=0.0, le=1.0)
+
+    @property
+    def time_budget_s(self) -> float:
+        """Wall-time budget of one replan [s]."""
+        return self.time_budget_fraction * self.replan_period_s
 
     def check(self) -> None:
         """Caps within the iteration limit; information stages within the horizon."""

@@ -10,17 +10,21 @@ constraint.
 
 from __future__ import annotations
 
+import os
 import time
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 
+from rattle6d.deadline_worker import DeadlineWorker
 from rattle6d.model.limits import Limits
 from rattle6d.planning.local.model import InformationModel, vech_numpy
-from rattle6d.planning.local.nlp import BuiltNlp, build_nlp
+from rattle6d.planning.local.nlp import BuiltNlp, build_nlp, solver_options
 from rattle6d.planning.local.outcome import LocalStatus, SolveOutcome
 from rattle6d.planning.local.problem import LocalProblem
 from rattle6d.planning.local.settings import LocalPlannerSettings
+from rattle6d.planning.local.staged import CompiledNlp, compiled_nlp
 from rattle6d.planning.local.strategy import SolveStrategy
 
 #: Largest constraint violation accepted in a returned solution (scaled units).
@@ -29,6 +33,11 @@ FEASIBILITY_TOL = 1e-4
 
 class NlpSet:
     """The NLPs of a planner, built once (capped ones on first use), and their solves.
+
+    With ``settings.compile`` (and fatrop) each formulation's NLP comes from its
+    compiled library (:mod:`rattle6d.planning.local.staged`), which every solver of
+    that formulation shares; without a compiler or a writable cache, each solver is
+    built in memory (:func:`~rattle6d.planning.local.nlp.build_nlp`).
 
     Args:
         model: Stage Functions of the planner.
@@ -49,6 +58,8 @@ class NlpSet:
         self.model, self.settings, self.strategy = model, settings, strategy
         self.limits, self.constraints = limits, tuple(constraints)
         self.u_max = limits.wrench_bound(model.mode)
+        self._libraries: dict[str, CompiledNlp | None] = {}
+        self._worker = DeadlineWorker()  # the solves' process, forked on the first one
         f = strategy.formulation
         self.cold = self._build(f, warm=False)
         self.warm = self._build(f, warm=True)
@@ -65,8 +76,38 @@ class NlpSet:
         e = ca.MX.sym("eta", model.neta)
         step = ca.Function("step_dt", [x, u, e], [model.step(x, u, e, settings.dt_s)])
         self._rollout_fn = step.mapaccum("rollout", settings.horizon_steps, [0], [0])
+        self._worker.start()  # forked here (setup), not in the first replan
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the solvers run compiled stage Functions (else CasADi's VM)."""
+        return all(lib is not None for lib in self._libraries.values()) and bool(self._libraries)
+
+    def _library(self, formulation: str) -> CompiledNlp | None:
+        if formulation not in self._libraries:
+            lib = None
+            if self.settings.compile and self.settings.solver == "fatrop":
+                lib = compiled_nlp(
+                    self.model,
+                    self.settings,
+                    self.strategy,
+                    self.limits,
+                    formulation,
+                    self.constraints,
+                )
+            self._libraries[formulation] = lib
+        return self._libraries[formulation]
 
     def _build(self, formulation: str, warm: bool, **kwargs) -> BuiltNlp:
+        library = self._library(formulation)
+        if library is not None:
+            nlp = library.built(*solver_options(self.settings, formulation, warm, **kwargs))
+        else:
+            nlp = self._build_in_memory(formulation, warm, **kwargs)
+        self._worker.register_function(nlp.solver)
+        return nlp
+
+    def _build_in_memory(self, formulation: str, warm: bool, **kwargs) -> BuiltNlp:
         return build_nlp(
             self.model,
             self.settings,
@@ -106,6 +147,7 @@ class NlpSet:
         gamma: float,
         warm: bool,
         nlp: BuiltNlp | None = None,
+        deadline: float | None = None,
     ) -> SolveOutcome:
         """Solve from the guess ``(states, inputs)`` with weight ``gamma``.
 
@@ -116,6 +158,10 @@ class NlpSet:
             gamma: Information weight (0: the tracking-only NLP).
             warm: Use the warm-start interior-point settings.
             nlp: A capped NLP to use instead (its iterate may be accepted re-simulated).
+            deadline: ``time.perf_counter()`` by which the solve must be done; the
+                solve runs where it can be abandoned (this set's
+                :class:`~rattle6d.deadline_worker.DeadlineWorker`) and an abandoned one is
+                a ``DEADLINE`` outcome. ``None``: in process.
         """
         t0 = time.perf_counter()
         tracking = gamma == 0.0
@@ -126,8 +172,12 @@ class NlpSet:
         proj = self.directions(problem, states, inputs) if projected else None
         p = self._parameters(problem, gamma, proj)
         w0 = self._pack(nlp, problem, states, inputs, proj)
-        sol = nlp.solver(x0=w0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
-        stats = nlp.solver.stats()
+        call = self._call(
+            nlp, deadline, x0=w0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg
+        )
+        if isinstance(call, SolveOutcome):
+            return replace(call, gamma=gamma, wall_s=time.perf_counter() - t0)
+        sol, stats = call
         w = np.asarray(sol["x"]).ravel()
         g = np.asarray(sol["g"]).ravel()
         viol = float(np.max(np.r_[0.0, nlp.lbg - g, g - nlp.ubg])) if g.size else 0.0
@@ -154,6 +204,22 @@ class NlpSet:
         return SolveOutcome(
             ok, status, message, states_out, inputs_out, iterations, gamma, time.perf_counter() - t0
         )
+
+    def _call(self, nlp: BuiltNlp, deadline: float | None, **inputs):
+        """``(outputs, stats)`` of one solver call, or the ``DEADLINE`` / ``ERROR`` outcome."""
+        if deadline is None or not hasattr(os, "fork"):
+            out = nlp.solver(**inputs)
+            return {k: np.asarray(v) for k, v in out.items()}, nlp.solver.stats()
+        n, model = self.settings.horizon_steps, self.model
+        nan = (np.full((n + 1, model.nx), np.nan), np.full((n, model.nu), np.nan))
+        remaining = deadline - time.perf_counter()
+        if not remaining > 0:
+            return SolveOutcome(False, LocalStatus.DEADLINE, "no time left", *nan, -1, 0.0)
+        outcome = self._worker.call_function(nlp.solver, remaining, **inputs)
+        if outcome.completed:
+            return outcome.value.outputs, outcome.value.stats
+        status = LocalStatus.DEADLINE if outcome.timed_out else LocalStatus.ERROR
+        return SolveOutcome(False, status, outcome.message, *nan, -1, 0.0)
 
     def rollout(self, x_start: np.ndarray, inputs: np.ndarray, eta: np.ndarray) -> np.ndarray:
         """States of ``inputs`` applied from ``x_start`` (N+1, nx)."""
