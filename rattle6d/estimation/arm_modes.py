@@ -40,16 +40,24 @@ from rattle6d.model.urdf_document import load_document
 
 #: Payload mass below which the arm is taken as empty (relative to the robot proper).
 EMPTY_PAYLOAD = 1e-3
+#: The robot's link payloads are mounted on (the shipped payloads' parent link).
+GRASP_FRAME = "grasp_frame"
 
 
 def _payload_joint(robot: Robot) -> int:
-    """Joint of ``robot.full_model`` whose body carries the payload (last joint if none)."""
+    """Joint of ``robot.full_model`` whose body carries the payload.
+
+    The robot's payload's parent link; without a payload the grasp frame's
+    (where a payload grasped later will hang), else the last joint.
+    """
     model, spec = robot.full_model, robot.spec
     if spec.payload is not None:
         doc = load_document(spec.attachments[spec.payload], fragment=True)
         for link in doc.robot.links:
             if model.existFrame(link.name):
                 return int(model.frames[model.getFrameId(link.name)].parentJoint)
+    if model.existFrame(GRASP_FRAME):
+        return int(model.frames[model.getFrameId(GRASP_FRAME)].parentJoint)
     return model.njoints - 1
 
 

@@ -65,6 +65,9 @@ LOST_AFTER = 3
 #: A relinearisation has converged when its last pass moved the estimate by less
 #: than this Mahalanobis distance squared (a tenth of a standard deviation).
 CONVERGED = 1e-2
+#: Without the consistency test, the arm modes follow the estimate this often [s]
+#: (with it, after every consistent window).
+ARM_FOLLOW_S = 1.0
 
 
 class ParameterEkf(EkfCore):
@@ -105,6 +108,7 @@ class ParameterEkf(EkfCore):
         """Restart from a prior body (default: the construction prior); twist unknown."""
         self.reset_state(prior, time_s)
         self._failed_windows = 0
+        self._arm_due_s = self.time_s + ARM_FOLLOW_S
         self._restart_history()
 
     def _restart_history(self) -> None:
@@ -174,6 +178,9 @@ class ParameterEkf(EkfCore):
             prior: If given, the estimate jumps to this body as well.
         """
         self._reopen(scale, prior)
+        if prior is not None:
+            self._arm_prior = self.eta.copy()
+        self._follow_payload()  # the payload changed: the arm carries what is known now
         self.counters.reinflations += 1
 
     def _reopen(
@@ -222,7 +229,11 @@ class ParameterEkf(EkfCore):
                 self._reopen_window(growth)
             elif failed is not None:
                 self._failed_windows = 0
+                self._follow_payload()  # a consistent window: the arm follows the estimate
                 self._new_window()
+        elif self._window is None and self.time_s >= self._arm_due_s:  # no windows: every second
+            self._arm_due_s = self.time_s + ARM_FOLLOW_S
+            self._follow_payload()
         hist = self._history
         if hist is None or not self.initialised:
             return
@@ -293,8 +304,7 @@ class ParameterEkf(EkfCore):
         self.counters = EkfCounters()  # the passes' own counts are not the run's
         for _ in range(self.settings.relinearisation_iterations):
             eta_lin = self.eta.copy()
-            if self.arm is not None and self._payload_known():
-                self._set_arm(eta_lin)
+            self._follow_payload()  # the estimate's payload, or the prior's
             self._restore(hist.anchor)
             cost, start, checkpoint = 0.0, self._checkpoint[1], self._checkpoint
             for i, (dt_s, item) in enumerate(hist.ops):

@@ -27,8 +27,6 @@ from rattle6d.model.parameters import InertialParameters
 FULL_CHECK_EVERY = 16
 #: Smallest eigenvalue kept when a covariance is repaired (relative to the largest).
 REPAIR_FLOOR = 1e-14
-#: The arm modes follow the estimate once its payload mass is known to this fraction.
-PAYLOAD_KNOWN = 0.1
 #: An update taking a parameter coordinate further than this from the prior's is
 #: refused (a numerical guard: e^12 is a factor 1.6e5 on a mass or a moment).
 ETA_BOUND = 12.0
@@ -68,6 +66,9 @@ class EkfCore:
         self._eta = slice(self.nv, self.nv + self.np_)
         self.names = self.coordinates.names
         prior_std, walk = resolved_std(s, prior, self.names)
+        self._prior_mass_std = (
+            float(prior_std[self.names.index("m")]) if "m" in self.names else None
+        )
         self.prior_covariance = self.coordinates.covariance_from_named_std(prior, prior_std)
         self.walk_rate = self.coordinates.covariance_from_named_std(prior, walk)
         self.meas_var = mode.axis_values(*n.twist_std) ** 2
@@ -109,6 +110,7 @@ class EkfCore:
         self.P = np.zeros((self.n, self.n))
         self.P[: self.nv, : self.nv] = self.R
         self.P[self._eta, self._eta] = self.prior_covariance
+        self._arm_prior = eta  # the payload the arm carries until the data know better
         if self.arm is not None:  # arm at rest at the grasp pose, up to the actuator noise
             self._set_arm(eta)
             flex = slice(self.nv + self.np_, self.n)
@@ -144,19 +146,30 @@ class EkfCore:
         self._h[:, self.nv + self.np_ :] = self.arm.C
         self._arm_eta, self._arm_set = eta, True
 
-    def _payload_known(self) -> bool:
-        """The estimate's payload mass is known to :data:`PAYLOAD_KNOWN` (or not estimated).
+    def _arm_body(self) -> np.ndarray:
+        """Coordinates whose payload the arm modes carry: what is known of it.
 
-        Until then the arm modes stay where they are (the prior's payload at the
-        start): a payload from a wide estimate, the difference of two close
-        bodies, can be far off, and so would the modes be.
+        The estimate's when its mass is better determined than the prior's (or
+        the mass is not estimated), else the prior's; :meth:`ArmModes.payload_of`
+        makes either a physical payload (none when the mass is below the robot
+        proper's). A payload from a wide estimate, the difference of two close
+        bodies, can be far off: the prior is the better guess until the data
+        have said more than it.
         """
-        if "m" not in self.names:
-            return True
+        if self._prior_mass_std is None:
+            return self.eta.copy()
         i = self.nv + self.names.index("m")
-        mass = np.exp(self.z[i])
-        payload = mass - self.arm.robot_mass_kg
-        return bool(payload > 0 and mass * np.sqrt(self.P[i, i]) < PAYLOAD_KNOWN * payload)
+        std = np.exp(self.z[i]) * np.sqrt(max(self.P[i, i], 0.0))
+        return self.eta.copy() if std < self._prior_mass_std else self._arm_prior
+
+    def _follow_payload(self) -> None:
+        """Rebuild the arm modes for :meth:`_arm_body` (no-op without an arm or if unchanged)."""
+        if self.arm is None:
+            return
+        eta = self._arm_body()
+        if self._arm_eta is not None and np.array_equal(eta, self._arm_eta):
+            return
+        self._set_arm(eta)
 
     def _state(self) -> FilterState:
         return FilterState(
