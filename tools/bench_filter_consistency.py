@@ -21,6 +21,8 @@ times are not reported (the machine is shared).
 
     OPENBLAS_NUM_THREADS=1 python tools/bench_filter_consistency.py record \\
         --scenario iss_jpm_cargo --seeds 0-19
+    OPENBLAS_NUM_THREADS=1 python tools/bench_filter_consistency.py record --nominal \\
+        --scenario iss_jpm_cargo --seeds 0-19 --records tools/out/filter_records_nominal
     python tools/bench_filter_consistency.py replay --scenario iss_jpm_cargo iss_node2_to_jpm
     python tools/bench_filter_consistency.py causes --scenario iss_jpm_cargo --seed 0
 """
@@ -60,8 +62,11 @@ EARLY_S = 20.0
 
 
 # ---- record ---------------------------------------------------------------------------
-def record(scenario_name: str, seed: int, folder: Path) -> Path:
-    """One closed-loop run; the estimator's call stream and the truth to ``folder``."""
+def record(scenario_name: str, seed: int, folder: Path, nominal: bool = False) -> Path:
+    """One closed-loop run; the estimator's call stream and the truth to ``folder``.
+
+    ``nominal`` runs the comparison baseline (gamma = 0) instead of the info-aware loop.
+    """
     path = folder / f"{scenario_name}-{seed}.npz"
     if path.exists():
         return path
@@ -84,7 +89,7 @@ def record(scenario_name: str, seed: int, folder: Path) -> Path:
         return reinflate(scale, prior)
 
     ekf.predict_to, ekf.update, ekf.reinflate = rec_predict, rec_update, rec_reinflate
-    out = RattleLoop(c, seed).run(time.perf_counter())
+    out = RattleLoop(c, seed, nominal=nominal).run(time.perf_counter())
     folder.mkdir(parents=True, exist_ok=True)
     np.savez(
         path,
@@ -359,12 +364,15 @@ def main() -> None:
         ],
     )
     ap.add_argument("--records", type=Path, default=RECORDS)
+    ap.add_argument(
+        "--nominal", action="store_true", help="record: gamma = 0 (use its own --records)"
+    )
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args()
     if args.command == "record":
         for name in args.scenario:
             for seed in args.seeds:
-                path = record(name, seed, args.records)
+                path = record(name, seed, args.records, args.nominal)
                 with np.load(path) as d:
                     print(
                         f"{name} seed {seed}: {d['status']} NEES {float(d['nees']):.2f}", flush=True
