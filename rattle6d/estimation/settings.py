@@ -70,6 +70,11 @@ class EkfSettings(Settings):
             times the reference one (wide: the prior has proved wrong, so it must
             not keep the estimate near it); the third failed window in a row
             restarts the parameters from the prior body (the estimate is lost).
+        plausible_mass_factor: The loop hands an estimate to the planners and the
+            controller only if its mass lies within this factor of the initial
+            guess's (either way) with a std below the mass itself; otherwise they
+            keep the last plausible estimate (counted as ``implausible_estimates``);
+            none: any finite estimate.
     """
 
     parameters: tuple[str, ...] | None = setting(None, choices=NAMES_6DOF, nullable=True)
@@ -85,6 +90,7 @@ class EkfSettings(Settings):
     consistency_window_s: float | None = setting(1.0, gt=0.0, nullable=True)
     consistency_false_alarm: float = setting(1e-6, gt=0.0, lt=0.5)
     reinflation_growth: float = setting(10.0, ge=1.0, le=1e6)
+    plausible_mass_factor: float | None = setting(10.0, gt=1.0, nullable=True)
 
     def check(self) -> None:
         """Distinct parameters; positive guesses of mass and principal moments."""

@@ -30,6 +30,7 @@ from rattle6d.loop.components import Components, build_components, build_local_p
 from rattle6d.loop.consistency import crlb_efficiency, final_nees
 from rattle6d.loop.excitation import ExcitationReference
 from rattle6d.loop.local_step import LocalStep
+from rattle6d.loop.model_guard import ModelGuard
 from rattle6d.loop.reference import tracking_reference
 from rattle6d.loop.trace import LoopCounters, LoopOutcome, LoopTrace
 from rattle6d.planning.local_plan_check import local_plan_is_free
@@ -72,7 +73,10 @@ class RattleLoop:
         self.gplanner = c.global_planner
         self.est_index = self.mode.parameter_indices(c.estimator.names)
         self.prior = c.estimator.coordinates.reference
-        self.theta_used = c.estimator.estimate().named.copy()
+        self.guard = ModelGuard(
+            c.estimator.estimate(), self.prior, s.estimator.plausible_mass_factor
+        )
+        self.theta_used = self.guard.last.named.copy()
         first = c.simulator.measure()
         self.x_meas = first.state
         self.x_est = first.state if first.valid else c.simulator.state.copy()
@@ -117,7 +121,7 @@ class RattleLoop:
             t = c.simulator.time_s
             self._world_changes(t)
             if t >= self.next_model_update - 1e-9:
-                self.theta_used = c.estimator.estimate().named.copy()
+                self.theta_used = self.guard(c.estimator.estimate()).named.copy()
                 self.next_model_update += s.run.model_update_period_s
             self._check_staleness(t)
             if t >= self.next_local - 1e-9 and self.hold_ref is None:
@@ -155,7 +159,7 @@ class RattleLoop:
             return
         self.gplanner = self.gplanner.with_changes(
             extra_obstacles=tuple(new_obstacles),
-            mass_kg=float(c.estimator.estimate().parameters.mass_kg),
+            mass_kg=float(self.guard(c.estimator.estimate()).parameters.mass_kg),
         )
         self.counters.global_replans += 1
         x_now = c.simulator.state
@@ -180,9 +184,8 @@ class RattleLoop:
     def _local_plan(self, t: float) -> None:
         c = self.c
         fail = self.inject is not None and self.inject("local", t)
-        result = self.local.plan(
-            t, self.x_est, self.gplan, self.theta_used, c.estimator.estimate(), fail=fail
-        )
+        est = self.guard(c.estimator.estimate())  # the last plausible estimate
+        result = self.local.plan(t, self.x_est, self.gplan, self.theta_used, est, fail=fail)
         self.counters.local_plan_ms.append(result.solve_ms)
         self.counters.local_fallbacks += int(result.fallback)
         if result.deadline_misses:
@@ -306,7 +309,7 @@ class RattleLoop:
         if len(truth.events) > n_events:
             # a scripted grasp / release / swap: the robot knows, learning starts again
             ekf.reinflate(scale=1.0)
-            self.theta_used = ekf.estimate().named.copy()
+            self.theta_used = self.guard(ekf.estimate()).named.copy()
             self.counters.payload_changes += 1
             self.next_local = truth.time_s
 
@@ -348,6 +351,7 @@ class RattleLoop:
         c = self.c
         loop_s = time.perf_counter() - wall0 - setup_s
         eff = nees = float("nan")
+        self.counters.implausible_estimates = self.guard.refused
         if status != "no_global_plan":
             eff = crlb_efficiency(c.estimator, c.simulator, self.trace, self.prior)
             nees = final_nees(c.estimator, c.simulator)

@@ -166,6 +166,7 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
             "rejected_measurements": c.rejected_measurements,
             "skipped_measurements": c.skipped_measurements,
             "payload_changes": c.payload_changes,
+            "implausible_estimates": c.implausible_estimates,
         },
         "localization": {
             "outages": c.sensor_outages,
