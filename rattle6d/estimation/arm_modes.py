@@ -22,9 +22,11 @@ near 3.5 Hz with a damping ratio near 0.12 (the per-joint servo bandwidth is
 carries :math:`x = [q, \dot q]` as states driven by the applied wrench (and
 its noise) and measures :math:`y = \nu + C x + n`.
 
-The arm and servo gains are the robot's own; the payload is what the estimate
-says: the estimated composite body minus the robot proper, hung on the link
-the payload is attached to (projected onto a physical body).
+The arm and servo gains are the robot's own; the payload is what is known of
+it (the filter decides: the estimate's once its mass is better determined than
+the prior's): a composite body minus the robot proper, projected onto a
+physical body (none below the robot proper's mass), hung on the link the
+payload is attached to (the grasp frame's when the robot starts empty).
 """
 
 from __future__ import annotations

@@ -49,8 +49,8 @@ class EkfSettings(Settings):
             measurement is accepted by re-synchronising the twist (never the
             parameters).
         twist_noise_density: Extra twist process noise for effects the filter does
-            not model (friction, drag, disturbances), linear [m/s/sqrt(s)] and
-            angular [rad/s/sqrt(s)].
+            not model (friction, drag, disturbances), linear and angular
+            [m/s/sqrt(s), rad/s/sqrt(s)].
         relinearisation_threshold: When the estimate has moved by more than this
             many standard deviations (Mahalanobis, in the current covariance; or in
             some coordinate's prior standard deviation) from the point the kept
