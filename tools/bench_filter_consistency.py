@@ -23,7 +23,8 @@ times are not reported (the machine is shared).
         --scenario iss_jpm_cargo --seeds 0-19
     OPENBLAS_NUM_THREADS=1 python tools/bench_filter_consistency.py record --nominal \\
         --scenario iss_jpm_cargo --seeds 0-19 --records tools/out/filter_records_nominal
-    python tools/bench_filter_consistency.py replay --scenario iss_jpm_cargo iss_node2_to_jpm
+    python tools/bench_filter_consistency.py replay --scenario iss_jpm_cargo iss_node2_to_jpm \\
+        --records tools/out/filter_records tools/out/filter_records_nominal
     python tools/bench_filter_consistency.py causes --scenario iss_jpm_cargo --seed 0
 """
 
@@ -182,6 +183,8 @@ def replay(path: Path, ekf: ParameterEkf) -> dict:
     est = ekf.estimate()
     return {
         "rejected_fraction": float(np.isin(st, ["rejected", "resynchronised"]).sum() / valid.sum()),
+        "rejected": int(np.isin(st, ["rejected", "resynchronised"]).sum()),
+        "measured": int(valid.sum()),
         "nees": ekf.nees(truth),
         "z": z_of(est, idx, true_named).tolist(),
         "max_abs_z_first_20s": early_z,
@@ -210,6 +213,7 @@ def summarise(runs: list[dict], names: tuple[str, ...]) -> dict:
     lo, hi = chi2.ppf(0.025, n * p) / n, chi2.ppf(0.975, n * p) / n
     return {
         "runs": n,
+        "rejected_share": sum(r["rejected"] for r in runs) / sum(r["measured"] for r in runs),
         "rejected_fraction": spread([r["rejected_fraction"] for r in runs]),
         "nees_mean": float(nees.mean()),
         "nees_band_95": [float(lo), float(hi)],
@@ -224,41 +228,64 @@ def summarise(runs: list[dict], names: tuple[str, ...]) -> dict:
 
 
 def replay_command(args) -> dict:
+    """Per scenario: each records folder's summary per variant, and all folders pooled."""
     out = {}
     for name in args.scenario:
         sc = load_scenario(name)
         robot = load_robot(sc.robot)
-        paths = sorted(args.records.glob(f"{name}-*.npz"), key=lambda p: int(p.stem.split("-")[-1]))
-        if not paths:
-            print(f"{name}: no records in {args.records} (run 'record' first)")
-            continue
-        closed = [closed_loop(p) for p in paths]
-        paths = [p for p, c in zip(paths, closed, strict=True) if c["status"] != "no_global_plan"]
-        out[name] = {"closed_loop": closed_summary(closed), "variants": {}}
-        print(f"\n{name}: {len(paths)} seeds, {out[name]['closed_loop']}")
-        for vname, build in variants(sc, robot).items():
-            if args.variants and vname not in args.variants:
-                continue
-            runs = []
-            for p in paths:
-                seed = int(p.stem.split("-")[-1])
-                r = replay(p, build(seed))
-                r["seed"] = seed
-                runs.append(r)
-            names = build(0).names
-            s = summarise(runs, names)
-            out[name]["variants"][vname] = {"summary": s, "runs": runs}
-            rj = s["rejected_fraction"]
-            print(
-                f"  {vname:26s} rejected {100 * rj['median']:.2f} % "
-                f"(p10 {100 * rj['p10']:.2f}, p90 {100 * rj['p90']:.2f}, max {100 * rj['max']:.2f})"
-                f"  NEES mean {s['nees_mean']:.2f} band [{s['nees_band_95'][0]:.2f}, "
-                f"{s['nees_band_95'][1]:.2f}] {'in' if s['nees_in_band'] else 'OUT'}"
-                f"  all |z|<=3 in {100 * s['all_abs_z_le_3_fraction']:.0f} % of runs"
-                f"  max|z| first 20 s median {s['max_abs_z_first_20s']['median']:.1f}"
-                f" (max {s['max_abs_z_first_20s']['max']:.1f})"
-            )
+        out[name], pooled = {}, {}
+        for folder in args.records:
+            entry = replay_folder(args, name, sc, robot, folder, pooled)
+            if entry is not None:
+                out[name][folder.name] = entry
+        if len(out[name]) > 1:
+            print(f"\n{name}: {' + '.join(out[name])} pooled")
+            out[name]["pooled"] = {}
+            for vname, (runs, names) in pooled.items():
+                out[name]["pooled"][vname] = s = summarise(runs, names)
+                print_summary(vname, s)
     return out
+
+
+def replay_folder(args, name, sc, robot, folder: Path, pooled: dict) -> dict | None:
+    """One scenario's records in ``folder`` replayed by each variant (runs also added to pooled)."""
+    paths = sorted(folder.glob(f"{name}-*.npz"), key=lambda p: int(p.stem.split("-")[-1]))
+    if not paths:
+        print(f"{name}: no records in {folder} (run 'record' first)")
+        return None
+    closed = [closed_loop(p) for p in paths]
+    paths = [p for p, c in zip(paths, closed, strict=True) if c["status"] != "no_global_plan"]
+    entry = {"closed_loop": closed_summary(closed), "variants": {}}
+    print(f"\n{name} ({folder.name}): {len(paths)} seeds, {entry['closed_loop']}")
+    for vname, build in variants(sc, robot).items():
+        if args.variants and vname not in args.variants:
+            continue
+        runs = []
+        for p in paths:
+            seed = int(p.stem.split("-")[-1])
+            r = replay(p, build(seed))
+            r["seed"] = seed
+            runs.append(r)
+        names = build(0).names
+        s = summarise(runs, names)
+        entry["variants"][vname] = {"summary": s, "runs": runs}
+        pooled.setdefault(vname, ([], names))[0].extend(runs)
+        print_summary(vname, s)
+    return entry
+
+
+def print_summary(vname: str, s: dict) -> None:
+    rj = s["rejected_fraction"]
+    print(
+        f"  {vname:26s} rejected {100 * s['rejected_share']:.2f} % of all "
+        f"(per run median {100 * rj['median']:.2f}, p90 {100 * rj['p90']:.2f}, "
+        f"max {100 * rj['max']:.2f})"
+        f"  NEES mean {s['nees_mean']:.2f} band [{s['nees_band_95'][0]:.2f}, "
+        f"{s['nees_band_95'][1]:.2f}] {'in' if s['nees_in_band'] else 'OUT'}"
+        f"  all |z|<=3 in {100 * s['all_abs_z_le_3_fraction']:.0f} % of runs"
+        f"  max|z| first 20 s median {s['max_abs_z_first_20s']['median']:.1f}"
+        f" (max {s['max_abs_z_first_20s']['max']:.1f})"
+    )
 
 
 def closed_loop(path: Path) -> dict:
@@ -363,7 +390,9 @@ def main() -> None:
             "no random walk, no twist noise",
         ],
     )
-    ap.add_argument("--records", type=Path, default=RECORDS)
+    ap.add_argument(
+        "--records", type=Path, nargs="+", default=[RECORDS], help="replay: several are pooled"
+    )
     ap.add_argument(
         "--nominal", action="store_true", help="record: gamma = 0 (use its own --records)"
     )
@@ -372,7 +401,7 @@ def main() -> None:
     if args.command == "record":
         for name in args.scenario:
             for seed in args.seeds:
-                path = record(name, seed, args.records, args.nominal)
+                path = record(name, seed, args.records[0], args.nominal)
                 with np.load(path) as d:
                     print(
                         f"{name} seed {seed}: {d['status']} NEES {float(d['nees']):.2f}", flush=True
@@ -381,7 +410,7 @@ def main() -> None:
     if args.command == "replay":
         result = replay_command(args)
     else:
-        result = {name: causes(name, args.seed, args.records) for name in args.scenario}
+        result = {name: causes(name, args.seed, args.records[0]) for name in args.scenario}
     out = args.out or ROOT / "tools" / "out" / f"bench_filter_consistency_{args.command}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1))
