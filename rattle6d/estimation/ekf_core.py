@@ -28,7 +28,8 @@ FULL_CHECK_EVERY = 16
 #: Smallest eigenvalue kept when a covariance is repaired (relative to the largest).
 REPAIR_FLOOR = 1e-14
 #: An update taking a parameter coordinate further than this from the prior's is
-#: refused (a numerical guard: e^12 is a factor 1.6e5 on a mass or a moment).
+#: projected back onto the bound (a numerical guard: e^12 is a factor 1.6e5 on a
+#: mass or a moment).
 ETA_BOUND = 12.0
 
 
@@ -263,11 +264,15 @@ class EkfCore:
         self._rejections = 0
         gain = ph @ s_inv
         z_new = self.z + gain @ innov
-        if not np.all(np.isfinite(z_new)) or np.any(
-            np.abs(z_new[self._eta] - self._prior_eta) > ETA_BOUND
-        ):
+        if not np.all(np.isfinite(z_new)):
             self.counters.rejected_outliers += 1
             return self._report("rejected", innov, nis)
+        offset = z_new[self._eta] - self._prior_eta
+        if np.any(np.abs(offset) > ETA_BOUND):
+            # projected onto the bound, the covariance updated all the same: refusing
+            # the update would keep a wide covariance, and every later gain, as it is
+            z_new[self._eta] = self._prior_eta + np.clip(offset, -ETA_BOUND, ETA_BOUND)
+            self.counters.bounded_updates += 1
         self.z = z_new
         ikh = np.eye(self.n) - gain @ h
         self.P = ikh @ self.P @ ikh.T + (gain * self.meas_var) @ gain.T  # Joseph form

@@ -17,7 +17,8 @@ class EkfCounters:
     ``reinflations`` counts the re-openings of the parameter covariance the filter
     was told of (payload changes), ``consistency_reinflations`` those its own
     consistency test made, ``relinearisations`` the times it filtered its history
-    again.
+    again, ``bounded_updates`` the updates projected back onto the numerical bound
+    of the parameter coordinates.
     """
 
     predictions: int = 0
@@ -30,6 +31,7 @@ class EkfCounters:
     reinflations: int = 0
     consistency_reinflations: int = 0
     relinearisations: int = 0
+    bounded_updates: int = 0
 
 
 @dataclass(frozen=True)
