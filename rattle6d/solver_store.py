@@ -47,11 +47,15 @@ _MARKER = b"rattle6d-store-key:"
 _ELF = b"\x7fELF"
 
 
+def cache_root() -> Path:
+    """The project's cache: ``$RATTLE6D_CACHE_DIR``, else ``~/.cache/rattle6d``."""
+    root = os.environ.get("RATTLE6D_CACHE_DIR")
+    return Path(root) if root else Path.home() / ".cache" / "rattle6d"
+
+
 def store_dir() -> Path:
     """Directory of the stored libraries."""
-    root = os.environ.get("RATTLE6D_CACHE_DIR")
-    base = Path(root) if root else Path.home() / ".cache" / "rattle6d"
-    return base / "solvers"
+    return cache_root() / "solvers"
 
 
 def compiler_available() -> bool:

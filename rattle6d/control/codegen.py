@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import hashlib
 import os
-import shutil
 import subprocess
 import tempfile
 from pathlib import Path
 
 import casadi as ca
+
+from rattle6d.solver_store import cache_root
 
 #: Flags: no -ffast-math, so NaN and inf propagate and are caught by the caller.
 CFLAGS = ("-O2", "-march=native", "-fPIC", "-shared")
@@ -24,14 +25,7 @@ CFLAGS = ("-O2", "-march=native", "-fPIC", "-shared")
 
 def cache_dir() -> Path:
     """Directory holding compiled Function libraries."""
-    root = os.environ.get("RATTLE6D_CACHE_DIR")
-    base = Path(root) if root else Path.home() / ".cache" / "rattle6d"
-    return base / "codegen"
-
-
-def compiler_available() -> bool:
-    """Whether ``gcc`` is on the PATH."""
-    return shutil.which("gcc") is not None
+    return cache_root() / "codegen"
 
 
 def compile_functions(name: str, functions: list[ca.Function]) -> dict[str, ca.Function]:
