@@ -73,3 +73,23 @@ def test_readme_iss_routes_table_matches_the_stored_benchmark():
     assert readme_block((ROOT / "README.md").read_text()) == render(data)
     modes = data["args"]["modes"]
     assert len(data["rows"]) == len(data["routes"]) * len(modes) and len(data["routes"]) >= 6
+
+
+def test_readme_study_tables_match_the_stored_study():
+    """The information study's README block is rendered from its stored results."""
+    import json
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    import study_render
+    from study_information import RESULT
+
+    data = json.loads(RESULT.read_text())
+    text = (ROOT / "README.md").read_text()
+    assert study_render.readme_block(text) == study_render.render(data)
+    assert len(data["granite"]["seeds"]) >= 20 and len(data["iss"]["seeds"]) >= 10
+    scenarios = {c["scenario"] for c in data["granite"]["cells"]}
+    assert scenarios == {"granite_payload", "granite_instrument"}
+    noises = {c["noise_mps"] for c in data["granite"]["cells"]}
+    assert noises == {0.001, 0.002, 0.005, 0.01}
+    assert len(data["iss"]["scenarios"]) >= 3
