@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+
 import pytest
 
 from rattle6d.model.robot import load_robot
@@ -23,3 +25,16 @@ def granite_robot():
 @pytest.fixture(scope="session")
 def iss_robot():
     return load_robot(ISS_CARGO)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def interruptible():
+    """Ctrl-C as a terminal delivers it, also when the suite runs as a background job.
+
+    A shell starts background jobs with SIGINT ignored, and Python then keeps it
+    ignored; the interrupt tests need Python's own handler (inherited as the
+    default action by the processes they start).
+    """
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
