@@ -139,20 +139,34 @@ def _locked(lock_path: Path) -> Iterator[None]:
         os.close(fd)  # releases the lock
 
 
-def _build(path: Path, key: str, source: str) -> None:
-    """Compile ``source`` (with its key getter) and rename the library into place."""
-    marker = (_MARKER + key.encode()).decode()
-    source += f'\n__attribute__((used)) const char rattle6d_store_key[] = "{marker}";\n'
-    with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as tmp:
+def compile_library(
+    source: str, library: Path, cflags: tuple[str, ...], prefix: str | None = None
+) -> None:
+    """Compile C ``source`` with gcc and rename the shared object to ``library``.
+
+    The build happens in a temporary directory beside ``library`` and ends with
+    an atomic rename, so a reader sees the old file or the whole new one.
+
+    Raises:
+        RuntimeError: gcc failed (its first words of complaint in the message).
+    """
+    with tempfile.TemporaryDirectory(dir=library.parent, prefix=prefix) as tmp:
         c_file = Path(tmp) / "lib.c"
         c_file.write_text(source)
         out = Path(tmp) / "lib.so"
         run = subprocess.run(
-            ["gcc", *CFLAGS, str(c_file), "-o", str(out), "-lm"],
+            ["gcc", *cflags, str(c_file), "-o", str(out), "-lm"],
             capture_output=True,
             text=True,
             check=False,
         )
         if run.returncode != 0:
-            raise RuntimeError(f"gcc failed on {path.name}: {run.stderr.strip()[:300]}")
-        os.replace(out, path)  # atomic: a reader sees the old file, or the whole new one
+            raise RuntimeError(f"gcc failed on {library.name}: {run.stderr.strip()[:300]}")
+        os.replace(out, library)
+
+
+def _build(path: Path, key: str, source: str) -> None:
+    """Compile ``source`` (with its key getter) and rename the library into place."""
+    marker = (_MARKER + key.encode()).decode()
+    source += f'\n__attribute__((used)) const char rattle6d_store_key[] = "{marker}";\n'
+    compile_library(source, path, CFLAGS, prefix=".build-")

@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import hashlib
 import os
-import subprocess
 import tempfile
 from pathlib import Path
 
 import casadi as ca
 
-from rattle6d.solver_store import cache_root
+from rattle6d.solver_store import cache_root, compile_library
 
 #: Flags: no -ffast-math, so NaN and inf propagate and are caught by the caller.
 CFLAGS = ("-O2", "-march=native", "-fPIC", "-shared")
@@ -55,17 +54,5 @@ def compile_functions(name: str, functions: list[ca.Function]) -> dict[str, ca.F
         directory.mkdir(parents=True, exist_ok=True)
     library = directory / f"{name}_{key}.so"
     if not library.exists():
-        with tempfile.TemporaryDirectory(dir=directory) as tmp:
-            c_file = Path(tmp) / f"{name}.c"
-            c_file.write_text(source)
-            out = Path(tmp) / "lib.so"
-            run = subprocess.run(
-                ["gcc", *CFLAGS, str(c_file), "-o", str(out), "-lm"],
-                capture_output=True,
-                text=True,
-                check=False,
-            )
-            if run.returncode != 0:
-                raise RuntimeError(f"gcc failed on {name}: {run.stderr.strip()[:300]}")
-            os.replace(out, library)  # atomic: concurrent builders never see half a file
+        compile_library(source, library, CFLAGS)  # atomic: never half a file
     return {f.name(): ca.external(f.name(), str(library)) for f in functions}
