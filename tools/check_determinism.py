@@ -25,17 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
+from rattle6d.campaign.rows import WALL_SUMMARY_KEYS
+
 #: Summary fields measured in wall time (or naming the machine's paths).
-WALL_FIELDS = (
-    "scenario_file",
-    "wall_time_s",
-    "setup_s",
-    "loop_s",
-    "real_time_factor",
-    "real_time_factor_with_setup",
-    "local_plan_ms",
-    "nmpc_ms",
-)
+WALL_FIELDS = WALL_SUMMARY_KEYS
 RUN = "import sys; from rattle6d.cli import main; sys.exit(main(sys.argv[1:]))"
 
 

@@ -171,17 +171,17 @@ def _execute(client, plan, pending, store, counts, progress, runner, solver_cach
     token = uuid.uuid4().hex[:8]  # a resubmitted run never meets an old result by its key
     counts.started = time.monotonic()
     futures = {}
-    for task in pending:
-        future = client.submit(
-            execute_run,
-            task,
-            runner,
-            solver_cache,
-            key=f"rattle6d-run-{task.run_id}-{token}",
-            pure=False,
-        )
-        futures[future.key] = (future, task)
     resubmitted: dict[str, int] = {}
+
+    def submit(task: RunTask):
+        again = resubmitted.get(task.run_id, 0)
+        key = f"rattle6d-run-{task.run_id}-{token}" + (f"-{again}" if again else "")
+        future = client.submit(execute_run, task, runner, solver_cache, key=key, pure=False)
+        futures[future.key] = (future, task)
+        return future
+
+    for task in pending:
+        submit(task)
     try:
         completed = as_completed([f for f, _ in futures.values()])
         for future in completed:
@@ -191,16 +191,7 @@ def _execute(client, plan, pending, store, counts, progress, runner, solver_cach
             if outcome is _LOST and resubmitted.get(task.run_id, 0) < _RESUBMISSIONS:
                 # The result went with its worker before it reached us: run it again.
                 resubmitted[task.run_id] = resubmitted.get(task.run_id, 0) + 1
-                again = client.submit(
-                    execute_run,
-                    task,
-                    runner,
-                    solver_cache,
-                    key=f"rattle6d-run-{task.run_id}-{token}-{resubmitted[task.run_id]}",
-                    pure=False,
-                )
-                futures[again.key] = (again, task)
-                completed.add(again)
+                completed.add(submit(task))
                 continue
             if outcome is _LOST:
                 outcome = _crashed(task, "the run's result was lost with its worker, three times")
