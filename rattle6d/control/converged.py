@@ -3,7 +3,9 @@ r"""Fully converged tracking NMPC (CasADi + ipopt): the baseline of the RTI cont
 Same cost, constraints and interface as :class:`~rattle6d.control.rti.RtiController`:
 multiple shooting on ``dynamics.step`` (states and inputs stage-ordered
 ``[x_0, u_0, x_1, ..., x_N]``), ``x_0`` fixed to the measurement, input box as
-variable bounds, the tracking residual of :mod:`~rattle6d.control.tracking_model`.
+variable bounds, the bound on the force's moment about the centre of mass
+(:mod:`~rattle6d.control.inequality_rows`) as constraints, the tracking residual
+of :mod:`~rattle6d.control.tracking_model`.
 The NLP is built once with the measurement, reference and parameters as its
 parameter vector; each step is warm-started from the rollout of the shifted
 previous inputs and the shifted previous multipliers, and solved to ipopt's
@@ -64,8 +66,9 @@ class IpoptController(TrackingController):
         for k in range(n):
             w += [xs[k], us[k]]
         w.append(xs[n])
+        moments = self._moments(theta, us)
         p = ca.vertcat(x_meas, ca.vec(x_ref), ca.vec(u_ref), theta)
-        nlp = {"x": ca.vertcat(*w), "p": p, "f": cost, "g": ca.vertcat(*gaps)}
+        nlp = {"x": ca.vertcat(*w), "p": p, "f": cost, "g": ca.vertcat(*gaps, *moments)}
         opts = {
             "ipopt.print_level": 0,
             "print_time": False,
@@ -81,6 +84,10 @@ class IpoptController(TrackingController):
         self.solver = ca.nlpsol("tracking_ipopt", "ipopt", nlp, opts)
         self._nw = n * (nx + nu) + nx
         self._ng = (n + 1) * nx
+        share = self.settings.moment_torque_share
+        bound = np.tile(share * self.u_max[d.mode.n_lin :], n) if moments else np.zeros(0)
+        self._lbg = np.concatenate([np.zeros(self._ng), -bound])
+        self._ubg = np.concatenate([np.zeros(self._ng), bound])
         lb = np.full(self._nw, -np.inf)
         ub = np.full(self._nw, np.inf)
         for k in range(n):
@@ -97,6 +104,21 @@ class IpoptController(TrackingController):
         )
         self._lam_g: np.ndarray | None = None
         self._lam_x: np.ndarray | None = None
+
+    def _moments(self, theta, us) -> list:
+        """Per stage, the force's moment about the centre of mass on the torque axes."""
+        mode = self.dynamics.mode
+        if self.settings.moment_torque_share is None:
+            return []
+        com = [theta[mode.parameter_names.index(c)] for c in ("cx", "cy", "cz")[: mode.n_lin]]
+        c3 = ca.vertcat(*com, *[0] * (3 - mode.n_lin))
+        axes = mode.wrench_axes
+        rows = [a - 3 for a in axes[mode.n_lin :]]
+        out = []
+        for u in us:
+            f3 = ca.vertcat(*[u[i] for i in range(mode.n_lin)], *[0] * (3 - mode.n_lin))
+            out.append(ca.cross(c3, f3)[rows])
+        return out
 
     def reset(self) -> None:
         """Forget the warm start (primal and dual) and the statistics."""
@@ -124,12 +146,18 @@ class IpoptController(TrackingController):
             "p": p,
             "lbx": self._lbx,
             "ubx": self._ubx,
-            "lbg": 0.0,
-            "ubg": 0.0,
+            "lbg": self._lbg,
+            "ubg": self._ubg,
         }
         if self._lam_g is not None:
-            lam_g = self._lam_g.reshape(n + 1, d.nx)
-            args["lam_g0"] = np.vstack([lam_g[1:], lam_g[-1:]]).ravel()
+            lam_g = self._lam_g[: self._ng].reshape(n + 1, d.nx)
+            lam_m = self._lam_g[self._ng :].reshape(n, -1)
+            args["lam_g0"] = np.concatenate(
+                [
+                    np.vstack([lam_g[1:], lam_g[-1:]]).ravel(),
+                    np.vstack([lam_m[1:], lam_m[-1:]]).ravel(),
+                ]
+            )
             lam_x = self._lam_x
             blocks = lam_x[: n * (d.nx + d.nu)].reshape(n, -1)
             shifted = np.vstack([blocks[1:], blocks[-1:]]).ravel()

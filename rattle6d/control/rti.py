@@ -9,8 +9,8 @@ horizon (``NmpcControl`` of its Algorithm 1) by one SQP iteration (Diehl's RTI):
    (``stage.mapaccum(N)`` + ``residual.map(N)``, optionally compiled C);
 2. condense into ``min 1/2 du' H du + g' du`` s.t. ``-u_max - u_bar <= du <= u_max -
    u_bar`` (:mod:`rattle6d.control.condensing`) and, per stage, the speed limit
-   linearised along the predicted velocity ``v_k``: ``n_k' (v_k + S_k du) <= v_max``
-   with ``n_k = v_k / |v_k|`` (:func:`speed_rows`);
+   linearised along the predicted velocity and the bound on the force's moment about
+   the estimated centre of mass (:mod:`rattle6d.control.inequality_rows`);
 3. solve it with ProxQP's dense backend (box constraints, warm-started from the
    shifted box duals, iteration cap) and apply ``u_bar_0 + du_0``. ProxQP is its
    baseline build (:mod:`rattle6d.control.proxqp_build`): the AVX-512 one gives
@@ -26,6 +26,7 @@ import numpy as np
 
 from rattle6d.control.condensing import Condenser
 from rattle6d.control.controller import Solution, TrackingController
+from rattle6d.control.inequality_rows import moment_rows, speed_rows
 from rattle6d.control.proxqp_build import proxqp
 from rattle6d.control.result import ControlStatus
 from rattle6d.control.settings import NmpcSettings
@@ -37,34 +38,6 @@ _QP_STATUS = {
     proxqp.QPSolverOutput.PROXQP_SOLVED: ControlStatus.SOLVED,
     proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE: ControlStatus.INFEASIBLE,
 }
-
-
-def speed_rows(
-    v_pred: np.ndarray, s_vel: np.ndarray, v_max: float, v0: float, dv_per_stage: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Rows ``C du <= u`` of the linearised speed limit of every stage.
-
-    Args:
-        v_pred: Predicted velocities of stages 1..N at ``du = 0`` (N, n).
-        s_vel: Their sensitivities to the stacked input deviation (N, n, N nu).
-        v_max: Speed limit [m/s].
-        v0: Speed now [m/s].
-        dv_per_stage: Speed the acceleration limit removes per stage [m/s].
-
-    Returns:
-        ``(C (N, N nu), u (N,))``; a stage whose predicted velocity is ~0 gets a zero
-        row (the limit holds with margin there). A stage the robot cannot have
-        slowed down by (already faster than the limit) is bounded by the speed it can
-        reach instead, so the QP stays feasible.
-    """
-    speed = np.linalg.norm(v_pred, axis=1)
-    direction = np.divide(
-        v_pred, speed[:, None], out=np.zeros_like(v_pred), where=speed[:, None] > 1e-9
-    )
-    c = np.einsum("kn,knz->kz", direction, s_vel)
-    stages = np.arange(1, speed.size + 1)
-    bound = np.maximum(v_max, v0 - stages * dv_per_stage)
-    return c, bound - speed
 
 
 class RtiController(TrackingController):
@@ -128,7 +101,12 @@ class RtiController(TrackingController):
         shift = mode.nx - mode.ndx  # the quaternion's extra coordinate precedes v
         self._v_state = mode.velocity
         self._v_tangent = slice(mode.velocity.start - shift, mode.velocity.stop - shift)
-        self._n_in = n if self.settings.speed_limit else 0
+        self._n_speed = n if self.settings.speed_limit else 0
+        share = self.settings.moment_torque_share
+        self._n_moment = 0 if share is None else n * mode.n_ang
+        self._torque_share = None if share is None else share * self.u_max[mode.n_lin :]
+        self._com = [mode.parameter_names.index(c) for c in ("cx", "cy", "cz")[: mode.n_lin]]
+        self._n_in = self._n_speed + self._n_moment
         self._dv_stage = 0.5 * self.limits.accel_mps2 * self.settings.dt_s
         self.qp = proxqp.dense.QP(nz, 0, self._n_in, True)
         self.qp.settings.max_iter = self.settings.max_qp_iterations
@@ -168,28 +146,39 @@ class RtiController(TrackingController):
         )
 
     def build_qp(self, x0, x_ref, u_ref, theta, u_guess):
-        """The condensed QP ``(H, g, lb, ub, C, u)`` around the rollout of ``u_guess``.
+        """The condensed QP ``(X, H, g, lb, ub, C, l, u)`` around the rollout of ``u_guess``.
 
-        ``C du <= u`` are the speed rows (:func:`speed_rows`; ``None`` when off).
+        ``l <= C du <= u`` are the speed rows, then the moment rows
+        (:mod:`rattle6d.control.inequality_rows`); ``None`` when both are off.
         """
         xs, a, b, r, e = self.linearisation(x0, u_guess, x_ref, theta)
         h, g = self.condenser(a, b, e, r, np.ravel(u_guess - u_ref))
         lb = np.ravel(-self.u_max - u_guess)
         ub = np.ravel(self.u_max - u_guess)
-        c = upper = None
-        if self._n_in:
-            c, upper = speed_rows(
+        rows, lower, upper = [], [], []
+        if self._n_speed:
+            c, u = speed_rows(
                 xs[1:, self._v_state],
                 self.condenser.sensitivities[:, self._v_tangent, :],
                 self.limits.velocity_mps,
                 float(np.linalg.norm(np.asarray(x0)[self._v_state])),
                 self._dv_stage,
             )
-        return xs, h, g, lb, ub, c, upper
+            rows.append(c)
+            lower.append(np.full(u.shape, -1e20))
+            upper.append(u)
+        if self._n_moment:
+            com = np.asarray(theta, dtype=float)[self._com]
+            c, low, u = moment_rows(self.mode, com, u_guess, self._torque_share)
+            rows.append(c)
+            lower.append(low)
+            upper.append(u)
+        if not rows:
+            return xs, h, g, lb, ub, None, None, None
+        return xs, h, g, lb, ub, np.vstack(rows), np.concatenate(lower), np.concatenate(upper)
 
     def _solve(self, x0, x_ref, u_ref, theta, u_guess) -> Solution:
-        xs, h, g, lb, ub, c, upper = self.build_qp(x0, x_ref, u_ref, theta, u_guess)
-        lower = None if c is None else np.full(upper.shape, -1e20)
+        xs, h, g, lb, ub, c, lower, upper = self.build_qp(x0, x_ref, u_ref, theta, u_guess)
         if not (np.isfinite(h).all() and np.isfinite(g).all()):
             self._z[:] = 0.0
             return Solution(ControlStatus.NON_FINITE_OUTPUT, None, None, 0)
@@ -204,11 +193,7 @@ class RtiController(TrackingController):
             )
             qp.settings.initial_guess = proxqp.InitialGuess.WARM_START
             qp.results.x[:] = 0.0  # the shifted solution is already in u_guess
-            nu = self.dynamics.nu
-            z, m = self._z, self._n_in  # inequality duals (one per stage), then box duals
-            qp.results.z[:] = np.concatenate(
-                [z[1:m], z[m - 1 : m], z[m + nu :], z[-nu:]] if m else [z[nu:], z[-nu:]]
-            )
+            qp.results.z[:] = self._shifted_duals()
         qp.solve()
         info = qp.results.info
         status = _QP_STATUS.get(info.status, ControlStatus.SOLVER_FAILED)
@@ -220,6 +205,19 @@ class RtiController(TrackingController):
         self._z[:] = qp.results.z
         u_seq = u_guess + du.reshape(self.n, self.dynamics.nu)
         return Solution(ControlStatus.SOLVED, u_seq, xs.copy(), iterations)
+
+    def _shifted_duals(self) -> np.ndarray:
+        """The last solution's duals shifted by one stage, the last stage's repeated.
+
+        Block by block: speed rows, moment rows, box.
+        """
+        n, parts, start = self.n, [], 0
+        for per_stage in (self._n_speed // n, self._n_moment // n, self.dynamics.nu):
+            block = self._z[start : start + n * per_stage]
+            if per_stage:
+                parts += [block[per_stage:], block[-per_stage:]]
+            start += n * per_stage
+        return np.concatenate(parts)
 
     def solve_converged(self, x0, x_ref, u_ref, theta, u_guess=None, max_iterations=50, tol=1e-10):
         """Iterate the Gauss-Newton SQP to convergence from one state (no shifting).
@@ -235,8 +233,7 @@ class RtiController(TrackingController):
         qp = proxqp.dense.QP(self.n * self.dynamics.nu, 0, self._n_in, True)
         qp.settings.eps_abs, qp.settings.eps_rel, qp.settings.max_iter = 1e-12, 0.0, 1000
         for it in range(1, max_iterations + 1):  # noqa: B007 (returned)
-            _, h, g, lb, ub, c, upper = self.build_qp(x0, x_ref, u_ref, theta, u)
-            lower = None if c is None else np.full(upper.shape, -1e20)
+            _, h, g, lb, ub, c, lower, upper = self.build_qp(x0, x_ref, u_ref, theta, u)
             qp.init(h, g, None, None, c, lower, upper, l_box=lb, u_box=ub)
             qp.solve()
             du = np.array(qp.results.x).reshape(u.shape)

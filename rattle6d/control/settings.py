@@ -40,6 +40,10 @@ class NmpcSettings(Settings):
             velocity's direction times the velocity, paper eq. (opt)'s state bound);
             a stage already faster than the limit may exceed it by what the
             acceleration limit cannot remove by then. Off: only the wrench is bounded.
+        moment_torque_share: Share of each torque bound the moment of the force about
+            the estimated centre of mass may take, ``|(c x f)_i| <= share tau_max,i`` at
+            every stage (:mod:`rattle6d.control.inequality_rows`); the rest is kept for
+            the attitude. ``None`` (default): the force is bounded by its box alone.
     """
 
     rate_hz: float = setting(10.0, gt=0.0, le=1000.0)
@@ -55,6 +59,7 @@ class NmpcSettings(Settings):
     compile: bool = setting(True)
     single_blas_thread: bool = setting(True)
     speed_limit: bool = setting(True)
+    moment_torque_share: float | None = setting(None, gt=0.0, le=1.0, nullable=True)
 
     @property
     def period_s(self) -> float:

@@ -8,7 +8,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rattle6d.dynamics.state import quat_xyzw_from_rotation, rotation_from_quat_xyzw
+from rattle6d.dynamics.state import (
+    quat_xyzw_from_rotation,
+    rotation_from_quat_xyzw,
+    velocity_world,
+)
 from rattle6d.estimation.ekf import Estimate, ParameterEkf
 from rattle6d.loop.precision import body_scales
 from rattle6d.planning.gamma import GammaSchedule, build_gamma_schedule
@@ -17,6 +21,7 @@ from rattle6d.planning.kinorrt import KinoPlanner
 from rattle6d.planning.local.outcome import Fallback
 from rattle6d.planning.local.planner import LocalPlanner
 from rattle6d.planning.local_plan_check import local_plan_is_free
+from rattle6d.planning.retiming import retimed_segment
 from rattle6d.scenario.scenario import Scenario
 
 
@@ -125,19 +130,22 @@ class LocalStep:
         t0 = time.perf_counter()
         segment, prior_information, gamma = self.planner_inputs(t_s, x_now, gplan, estimate)
         if fail:
-            return LocalResult(*segment, (time.perf_counter() - t0) * 1e3, True, "injected", gamma)
+            ms = (time.perf_counter() - t0) * 1e3
+            return LocalResult(*self.fallback_segment(gplan, x_now), ms, True, "injected", gamma)
         waypoint = segment[0][-1]
         plan = self.planner.plan(x_now, waypoint, estimate.named, prior_information, gamma)
         ms = (time.perf_counter() - t0) * 1e3
         if plan.fallback_used not in (None, Fallback.GAMMA_ZERO):
             # the planner's own fallbacks (shifted previous plan, braking, hold) would stall
-            # the robot; the global segment is dynamically feasible and collision checked
+            # the robot; the global path is collision checked, retimed to be flyable
             why = f"{plan.status.value}: global segment"
-            return LocalResult(*segment, ms, True, why, gamma, plan.deadline_misses)
+            fallback = self.fallback_segment(gplan, x_now)
+            return LocalResult(*fallback, ms, True, why, gamma, plan.deadline_misses)
         if not self._is_free(plan.states):
             self.rejected_unsafe += 1
             why = "unsafe plan: global segment"
-            return LocalResult(*segment, ms, True, why, gamma, plan.deadline_misses)
+            fallback = self.fallback_segment(gplan, x_now)
+            return LocalResult(*fallback, ms, True, why, gamma, plan.deadline_misses)
         status = plan.fallback_used.value if plan.fallback_used else plan.status.value
         return LocalResult(
             plan.states, plan.inputs, ms, not plan.success, status, plan.gamma, plan.deadline_misses
@@ -203,7 +211,29 @@ class LocalStep:
     def _global_segment(self, gplan: GlobalPlan) -> tuple[np.ndarray, np.ndarray]:
         """The global plan from the progress time, in the full state layout."""
         ts = self._progress_s + self.dt * np.arange(self.n + 1)
-        pv = np.array([gplan.state_at(t) for t in ts])
+        return self._segment(gplan, np.array([gplan.state_at(t) for t in ts]))
+
+    def fallback_segment(
+        self, gplan: GlobalPlan, x_now: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The global path from the progress time, retimed from the robot's speed.
+
+        The ramp adds at most half the global planner's acceleration bound
+        (:mod:`rattle6d.planning.retiming`).
+        """
+        bounds = self._gplanner.bounds
+        pv = retimed_segment(
+            gplan,
+            self._progress_s,
+            velocity_world(self.mode, x_now),
+            self.n,
+            self.dt,
+            0.5 * self._gplanner.accel_norm_mps2,
+            bounds.max_speed_mps,
+        )
+        return self._segment(gplan, pv)
+
+    def _segment(self, gplan: GlobalPlan, pv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n = self.mode.n_lin
         acc = np.diff(pv[:, n:], axis=0) / self.dt
         return self._full_states(pv), self._body_inputs(gplan.mass_kg * acc)

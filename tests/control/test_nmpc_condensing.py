@@ -66,7 +66,7 @@ def test_condensed_gradient_is_the_true_cost_gradient(mode, dynamics, tracking_m
             total += 0.5 * np.sum(ctl.q_stage[k] * r**2)
         return total
 
-    _, h, g, lb, ub, _, _ = ctl.build_qp(x0, x_ref, u_ref, theta, u_guess)
+    _, h, g, lb, ub, _, _, _ = ctl.build_qp(x0, x_ref, u_ref, theta, u_guess)
     eps = 1e-6
     basis = np.eye(n * nu)
     u0 = u_guess.ravel()
@@ -147,7 +147,8 @@ def test_speed_rows_are_the_first_order_speed_of_each_stage(mode, dynamics, trac
     dyn = dynamics[mode]
     ctl = RtiController(dyn, SHORT, LIMITS, tracking_models[mode])
     theta, x0, x_ref, u_ref, u_guess = _problem(dyn, seed=3)
-    xs, _, _, _, _, c, upper = ctl.build_qp(x0, x_ref, u_ref, theta, u_guess)
+    xs, _, _, _, _, c, _, upper = ctl.build_qp(x0, x_ref, u_ref, theta, u_guess)
+    c, upper = c[: SHORT.horizon_steps], upper[: SHORT.horizon_steps]  # the speed rows
     vel = dyn.mode.velocity
     speed = np.linalg.norm(xs[1:, vel], axis=1)
     assert c.shape == (SHORT.horizon_steps, u_guess.size)

@@ -32,7 +32,9 @@ def _problem(dyn, seed):
 def test_rti_fixed_point_equals_ipopt_solution(mode, dynamics, tracking_models):
     dyn = dynamics[mode]
     rti = RtiController(dyn, SHORT, LIMITS, tracking_models[mode])
-    ipopt = IpoptController(dyn, SHORT, LIMITS, tracking_models[mode])
+    # The moment rows are inequalities: at ipopt's default 1e-8 its barrier leaves a
+    # box bound the solution touches ~1e-5 inside.
+    ipopt = IpoptController(dyn, SHORT, LIMITS, tracking_models[mode], tol=1e-10)
     theta, x0, x_ref, u_ref = _problem(dyn, seed=4)
     u_rti, iterations = rti.solve_converged(x0, x_ref, u_ref, theta)
     step = ipopt.step(x0, x_ref, u_ref, theta)
