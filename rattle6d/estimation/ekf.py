@@ -47,6 +47,8 @@ Loop usage (the command may change between two samples: predict in pieces)::
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from rattle6d.estimation.arm_modes import ArmModes
@@ -79,6 +81,9 @@ class ParameterEkf(EkfCore):
         settings: Filter settings.
         noise: What the filter assumes about its sensor and actuators.
         arm: The arm-servo modes, or none (a rigid body).
+        plausible: Whether an estimate is a body the robot can be (the loop's test,
+            :mod:`rattle6d.loop.model_guard`); a relinearisation pass or a re-filtered
+            window that ends outside it is not kept. None: every estimate is.
     """
 
     def __init__(
@@ -88,8 +93,10 @@ class ParameterEkf(EkfCore):
         settings: EkfSettings,
         noise: NoiseModel,
         arm: ArmModes | None = None,
+        plausible: Callable[[Estimate], bool] | None = None,
     ):
         self._history, self._window, self._checkpoint = None, None, None
+        self.plausible = plausible
         super().__init__(mode, prior, settings, noise, arm)
         s = settings
         if s.relinearisation_threshold is not None:
@@ -279,9 +286,10 @@ class ParameterEkf(EkfCore):
                 else:
                     hist.add_measurement(item, self._cost(self.correct(item)))
             counters.repaired_covariance += self.counters.repaired_covariance
-            if best is None or hist.cost < best[0]:
-                best = (hist.cost, arm_eta, self._state(), list(hist.ops))
-        cost, arm_eta, final, kept = best
+            rank = (not self._is_plausible(), hist.cost)  # plausible first, then cheaper
+            if best is None or rank < best[0]:
+                best = (rank, arm_eta, self._state(), list(hist.ops))
+        (_, cost), arm_eta, final, kept = best
         if self.arm is not None:
             self._set_arm(arm_eta)
         hist.restart(anchor, anchor.z[self._eta])
@@ -319,6 +327,8 @@ class ParameterEkf(EkfCore):
             worse = cost - best_cost > 3.0 * np.sqrt(2.0 * self.nv * len(hist.ops))
             if not (np.isfinite(cost) and np.all(np.isfinite(self.P))) or worse:
                 break
+            if not self._is_plausible():  # diverged into a body the robot cannot be
+                break
             best, best_cost, best_arm = self._state(), cost, self._arm_eta
             self._checkpoint = checkpoint
             step = self.eta - eta_lin
@@ -331,6 +341,9 @@ class ParameterEkf(EkfCore):
         self.counters, self.last_report = counters, report
         self.counters.relinearisations += 1
         hist.cost, hist.eta_lin = best_cost, self.eta.copy()
+
+    def _is_plausible(self) -> bool:
+        return self.plausible is None or bool(self.plausible(self.estimate()))
 
     def _cost(self, report: UpdateReport) -> float:
         """One measurement's share of the negative log-likelihood (NIS at most the gate)."""

@@ -22,6 +22,7 @@ from rattle6d.dynamics.state import rotation_from_quat_xyzw
 from rattle6d.estimation.arm_modes import ArmModes
 from rattle6d.estimation.ekf import ParameterEkf
 from rattle6d.estimation.settings import NoiseModel
+from rattle6d.loop.model_guard import ModelGuard, robot_reach_m
 from rattle6d.loop.solver_cache import LOCAL_PLANNERS
 from rattle6d.model.limits import Limits
 from rattle6d.model.mode import ModeSpec
@@ -90,11 +91,18 @@ def arm_modes(sim: SimulatorSettings, robot: Robot, noise: NoiseModel) -> ArmMod
 
 
 def build_estimator(scenario: Scenario, robot: Robot) -> ParameterEkf:
-    """The parameter EKF of a run (with the arm modes of the plant it runs against)."""
+    """The parameter EKF of a run (with the arm modes of the plant it runs against).
+
+    Its relinearisation keeps only plausible bodies, by the loop's own test.
+    """
     noise = filter_noise(scenario.simulator, scenario.limits, scenario.mode)
     arm = arm_modes(scenario.simulator, robot, noise)
+    prior = prior_body(scenario, robot)
+    guard = ModelGuard(
+        None, prior, scenario.estimator.plausible_mass_factor, robot_reach_m(robot.collision_parts)
+    )
     return ParameterEkf(
-        scenario.mode, prior_body(scenario, robot), scenario.estimator, noise, arm=arm
+        scenario.mode, prior, scenario.estimator, noise, arm=arm, plausible=guard.admits
     )
 
 

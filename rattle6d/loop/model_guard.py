@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rattle6d.collision.pose_sweep import parts_reach_m
+from rattle6d.collision.pose_sweep import hull_points
 from rattle6d.estimation.estimate import Estimate
 from rattle6d.model.parameters import InertialParameters
 from rattle6d.model.plausibility import second_moment_trace_kgm2
@@ -53,11 +53,17 @@ def plausible(
     return ball_radius_m is None or second_moment_trace_kgm2(body) <= mass * ball_radius_m**2
 
 
+def robot_reach_m(parts) -> float:
+    """Radius of the ball about CM0 holding the robot's exact parts [m]."""
+    return float(np.linalg.norm(hull_points(parts), axis=1).max())
+
+
 class ModelGuard:
     """Keeps the last plausible estimate and counts the implausible ones.
 
     Args:
-        first: The estimate the loop starts with (the prior's: always kept).
+        first: The estimate the loop starts with (the prior's: always kept); none for
+            a guard that only tests (:meth:`admits`).
         reference: The filter's prior body.
         mass_factor: See :func:`plausible`.
         ball_radius_m: See :func:`plausible`.
@@ -65,7 +71,7 @@ class ModelGuard:
 
     def __init__(
         self,
-        first: Estimate,
+        first: Estimate | None,
         reference: InertialParameters,
         mass_factor: float | None,
         ball_radius_m: float | None = None,
@@ -80,12 +86,16 @@ class ModelGuard:
     def of_run(cls, components, mass_factor: float | None) -> ModelGuard:
         """The guard of a run: its filter's prior, the ball holding its robot's parts."""
         estimator = components.estimator
-        radius = parts_reach_m(components.global_planner.collision)
+        radius = robot_reach_m(components.robot.collision_parts)
         return cls(estimator.estimate(), estimator.coordinates.reference, mass_factor, radius)
+
+    def admits(self, estimate: Estimate) -> bool:
+        """Whether ``estimate`` is plausible (nothing is remembered or counted)."""
+        return plausible(estimate, self.reference, self.mass_factor, self.ball_radius_m)
 
     def __call__(self, estimate: Estimate) -> Estimate:
         """``estimate`` if plausible (it becomes the last one), else the last plausible one."""
-        if plausible(estimate, self.reference, self.mass_factor, self.ball_radius_m):
+        if self.admits(estimate):
             self.last = estimate
         else:
             self.refused += 1
