@@ -44,6 +44,9 @@ class GlobalPlannerSettings(Settings):
             the previous polyline).
         time_shortcut_iterations: Random pairs of states of the trajectory that the
             last stage tries to join by a faster steer.
+        guide_bias: Share of the RRT's extension targets drawn along a chain of free
+            balls from the start to the goal (:mod:`rattle6d.planning.guide`); 0
+            draws them uniformly, as plain RRT.
     """
 
     planner: PlannerName = setting("rrt", choices=("rrt", "kpiece", "est"))
@@ -63,6 +66,7 @@ class GlobalPlannerSettings(Settings):
     shortcut_spacing_m: float = setting(0.1, gt=0.0, le=10.0)
     shortcut_passes: int = setting(2, ge=1, le=10)
     time_shortcut_iterations: int = setting(30, ge=0, le=100000)
+    guide_bias: float = setting(0.5, ge=0.0, le=0.9)
 
     def check(self) -> None:
         """Edge durations ordered; bounds given together and ordered."""

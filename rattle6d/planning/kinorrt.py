@@ -52,6 +52,7 @@ from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.planning.connectivity import provably_disconnected
 from rattle6d.planning.global_plan import GlobalPlan, PlanStatus
 from rattle6d.planning.global_settings import GlobalPlannerSettings
+from rattle6d.planning.guide import Guide, corridor_guide
 from rattle6d.planning.kinorrt_setup import PLANNERS, build_simple_setup
 from rattle6d.planning.plan_validation import validate_plan
 from rattle6d.planning.smoothing import SmoothingStatus, smooth_plan
@@ -262,9 +263,12 @@ class KinoPlanner:
                 PlanStatus.INVALID_GOAL, f"goal refused: {why}", solve_time_s=0.0, **base
             )
 
-        ss, _space, counters = build_simple_setup(self, p0, v0, g0, goal, name, seed)
         t0 = time.perf_counter()
-        ss.solve(limit)
+        guide: Guide | None = None
+        if name == "rrt" and s.guide_bias > 0.0:
+            guide = corridor_guide(self, p0, g0)
+        ss, _space, counters = build_simple_setup(self, p0, v0, g0, goal, name, seed, guide)
+        ss.solve(max(limit - (time.perf_counter() - t0), 1e-3))
         solve_time = time.perf_counter() - t0
         extras = {
             "validity_checks": counters[0],
@@ -272,6 +276,8 @@ class KinoPlanner:
             "step_s": self.step_s,
             "step_m": self.step_m,
         }
+        if guide is not None:
+            extras["guide"] = guide.to_dict()
         if not ss.haveExactSolutionPath():
             if provably_disconnected(
                 self.collision,

@@ -10,6 +10,7 @@ from ompl import base as ob
 from ompl import control as oc
 from ompl import util as ou
 
+from rattle6d.planning.guide import CorridorSampler, Guide, rrt_goal_bias
 from rattle6d.world.endpoints import Goal
 
 if TYPE_CHECKING:
@@ -19,8 +20,20 @@ if TYPE_CHECKING:
 PLANNERS = {"rrt": oc.RRT, "kpiece": oc.KPIECE1, "est": oc.EST}
 
 
-def build_simple_setup(planner: KinoPlanner, p0, v0, g0, goal: Goal, name: str, seed: int):
+def build_simple_setup(
+    planner: KinoPlanner,
+    p0,
+    v0,
+    g0,
+    goal: Goal,
+    name: str,
+    seed: int,
+    guide: Guide | None = None,
+):
     """OMPL ``SimpleSetup`` of one solve: spaces, validity, propagation, goal, planner.
+
+    With a found ``guide`` (RRT only), a share ``guide_bias`` of the RRT's
+    extension targets is drawn along its corridor (:mod:`rattle6d.planning.guide`).
 
     Returns:
         ``(setup, state space, [validity-check counter])``.
@@ -120,21 +133,34 @@ def build_simple_setup(planner: KinoPlanner, p0, v0, g0, goal: Goal, name: str, 
         start[i] = p0[i]
         start[d + i] = v0[i] * w
     ss.setStartState(start)
-    goal_region = _GoalRegion(si, d, g0, goal.tolerance_m, s.goal_velocity_tolerance_mps, w)
+    guided = name == "rrt" and guide is not None and guide.found
+    bias, share = rrt_goal_bias(s.guide_bias, guided)
+    sampler = CorridorSampler(guide if guided else None, g0, share, b.max_speed_mps * w, seed)
+    goal_region = _GoalRegion(
+        si, d, g0, goal.tolerance_m, s.goal_velocity_tolerance_mps, w, sampler
+    )
     ss.setGoal(goal_region)
     if name != "rrt":
         cells = [0.05 if d == 2 else 0.1] * d
         space.registerDefaultProjection(
             ob.RealVectorOrthogonalProjectionEvaluator(space, cells, list(range(d)))
         )
-    ss.setPlanner(PLANNERS[name](si))
+    algorithm = PLANNERS[name](si)
+    if name == "rrt":
+        algorithm.setGoalBias(bias)
+    ss.setPlanner(algorithm)
     # Keep Python objects alive as long as the setup.
     ss._rattle_refs = (valid, prop, goal_region, start, space, cspace)  # type: ignore[attr-defined]
     return ss, space, counters
 
 
 class _GoalRegion(ob.GoalSampleableRegion):
-    """Goal: ``|p - g| < tol`` and ``|v| < tol_v`` (distance scaled to position units)."""
+    """Goal: ``|p - g| < tol`` and ``|v| < tol_v`` (distance scaled to position units).
+
+    Its samples (the RRT's goal-biased targets) come from a
+    :class:`~rattle6d.planning.guide.CorridorSampler`: the goal centre at rest,
+    or a corridor state.
+    """
 
     def __init__(
         self,
@@ -144,8 +170,10 @@ class _GoalRegion(ob.GoalSampleableRegion):
         tol_m: float,
         tol_v_mps: float,
         velocity_weight_s: float,
+        sampler: CorridorSampler,
     ) -> None:
         super().__init__(si)
+        self.sampler = sampler
         self.dim = dim
         self.g = list(goal_m)
         self.scale = tol_m / tol_v_mps / velocity_weight_s
@@ -158,9 +186,7 @@ class _GoalRegion(ob.GoalSampleableRegion):
         return max(dp, dv)
 
     def sampleGoal(self, st) -> None:
-        for i in range(self.dim):
-            st[i] = self.g[i]
-            st[self.dim + i] = 0.0
+        self.sampler.sample(st)
 
     def maxSampleCount(self) -> int:
         return 1 << 30
