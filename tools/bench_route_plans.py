@@ -93,6 +93,8 @@ def main() -> int:
             "solve_time_s": plan.solve_time_s,
             "ompl_solve_time_s": plan.extras.get("ompl_solve_time_s"),
             "wall_s": wall,
+            "validity_checks": plan.extras.get("validity_checks"),
+            "attempts": plan.extras.get("attempts"),
             "duration_s": plan.duration_s,
             "path_length_m": plan.path_length_m if plan.solved else None,
             "min_clearance_m": plan.min_clearance_m if plan.solved else None,
@@ -117,7 +119,9 @@ def main() -> int:
         "summary": {
             "routes": len(rows),
             "solved": len(solved),
-            "statuses": {st: sum(x["status"] == st for x in rows) for st in {x["status"] for x in rows}},
+            "statuses": {
+                st: sum(x["status"] == st for x in rows) for st in {x["status"] for x in rows}
+            },
             "solve_time_s": _stats(x["solve_time_s"] for x in rows),
             "solve_time_solved_s": _stats(x["solve_time_s"] for x in solved),
             "guide_time_s": _stats(x["guide"].get("time_s") for x in rows),

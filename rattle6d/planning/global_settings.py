@@ -47,6 +47,9 @@ class GlobalPlannerSettings(Settings):
         guide_bias: Share of the RRT's extension targets drawn along a chain of free
             balls from the start to the goal (:mod:`rattle6d.planning.guide`); 0
             draws them uniformly, as plain RRT.
+        restart_validity_checks: Validity checks after which an RRT attempt gives up
+            and the next starts with a new seed, alternately guided and plain
+            (:mod:`rattle6d.planning.restarts`); 0: one attempt for the whole budget.
     """
 
     planner: PlannerName = setting("rrt", choices=("rrt", "kpiece", "est"))
@@ -67,6 +70,7 @@ class GlobalPlannerSettings(Settings):
     shortcut_passes: int = setting(2, ge=1, le=10)
     time_shortcut_iterations: int = setting(30, ge=0, le=100000)
     guide_bias: float = setting(0.5, ge=0.0, le=0.9)
+    restart_validity_checks: int = setting(150_000, ge=0, le=10**9)
 
     def check(self) -> None:
         """Edge durations ordered; bounds given together and ordered."""

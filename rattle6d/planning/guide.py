@@ -47,6 +47,8 @@ GOAL_SHARE = 0.05
 CELL_M = {2: 0.02, 3: 0.05}
 #: Cap on the lattice points the chain search queries (a bounded setup cost).
 MAX_POINTS = 30_000
+#: Balls either side of a ball whose chord gives the corridor's direction there.
+TANGENT_SPAN = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,11 +128,13 @@ class CorridorSampler:
     """Extension targets: the goal, or a state in a ball of the guide (see the module docstring).
 
     Args:
-        guide: A found guide.
+        guide: A found guide (``None``: the goal only).
         goal_m: Goal centre (``dim`` components).
         guide_share: Share of the calls that return a corridor state, in [0, 1).
-        max_stored_speed: Bound of each stored velocity component (speed limit
-            times the velocity weight).
+        velocity_weight_s: Weight of the stored velocities [s].
+        max_speed_mps: Speed limit [m/s].
+        speed_per_margin_s: Growth of the sweep margin with speed ``c1`` [s]: a
+            state at a ball's centre is valid below the speed ``radius / c1``.
         seed: Seed of the generator.
     """
 
@@ -139,17 +143,29 @@ class CorridorSampler:
         guide: Guide | None,
         goal_m: Sequence[float],
         guide_share: float,
-        max_stored_speed: float,
+        velocity_weight_s: float,
+        max_speed_mps: float,
+        speed_per_margin_s: float,
         seed: int,
     ) -> None:
         self.dim = len(goal_m)
         self.goal = [float(x) for x in goal_m]
         self.guide = guide if guide is not None and guide.found else None
         self.share = guide_share if self.guide is not None else 0.0
-        self.vmax = float(max_stored_speed)
+        self.w = float(velocity_weight_s)
         self.rng = np.random.default_rng(seed)
         #: Corridor targets drawn.
         self.drawn = 0
+        if self.guide is not None:
+            c, r = self.guide.centers_m, self.guide.radii_m
+            # direction of travel: the chain's chord over a few balls either side
+            n = len(r)
+            ahead = c[np.minimum(np.arange(n) + TANGENT_SPAN, n - 1)]
+            behind = c[np.maximum(np.arange(n) - TANGENT_SPAN, 0)]
+            t = ahead - behind
+            self.tangent = t / np.maximum(np.linalg.norm(t, axis=1), 1e-12)[:, None]
+            # the fastest speed the sweep margin allows at the centre: r > c1 v
+            self.top_speed = np.minimum(max_speed_mps, r / speed_per_margin_s)
 
     def sample(self, st) -> None:
         """Write a target state into the OMPL state ``st`` (stored velocity units)."""
@@ -167,7 +183,7 @@ class CorridorSampler:
         direction /= max(float(np.linalg.norm(direction)), 1e-12)
         r = float(g.radii_m[k]) * rng.random() ** (1.0 / d)
         c = g.centers_m[k]
-        v = rng.uniform(-self.vmax, self.vmax, size=d)
+        v = self.tangent[k] * (self.top_speed[k] * rng.random() * self.w)
         for i in range(d):
             st[i] = float(c[i] + r * direction[i])
             st[d + i] = float(v[i])

@@ -21,9 +21,16 @@ check covers the continuous motion between steps: no thin wall can be
 tunnelled. Velocities are stored multiplied by ``planner.velocity_weight_s``
 so that OMPL's Euclidean metric weighs them against positions.
 
-Determinism: OMPL's seed is set before each solve (the planner and its
-samplers are created after it), and RRT stops at its first exact solution, so
-a given seed gives the same plan as long as the time limit is not hit. The
+Guide and restarts. A chain of free balls from the start to the goal draws a
+share of the RRT's extension targets along its corridor
+(:mod:`rattle6d.planning.guide`), and the solve is a sequence of attempts
+capped by work, alternately guided and plain, each with its own seed
+(:mod:`rattle6d.planning.restarts`), within the one time limit.
+
+Determinism: OMPL's seed is set before each attempt (the planner and its
+samplers are created after it), an attempt stops on its count of validity
+checks, and RRT stops at its first exact solution, so a given seed gives the
+same plan as long as the time limit is not hit. The
 solution is then shortcut and re-timed within the same time limit
 (:mod:`rattle6d.planning.smoothing`, seeded the same way) and re-validated.
 """
@@ -53,8 +60,9 @@ from rattle6d.planning.connectivity import provably_disconnected
 from rattle6d.planning.global_plan import GlobalPlan, PlanStatus
 from rattle6d.planning.global_settings import GlobalPlannerSettings
 from rattle6d.planning.guide import Guide, corridor_guide
-from rattle6d.planning.kinorrt_setup import PLANNERS, build_simple_setup
+from rattle6d.planning.kinorrt_setup import PLANNERS
 from rattle6d.planning.plan_validation import validate_plan
+from rattle6d.planning.restarts import solve_with_restarts
 from rattle6d.planning.smoothing import SmoothingStatus, smooth_plan
 from rattle6d.world.endpoints import Goal
 from rattle6d.world.geometry import Obstacle, World
@@ -267,18 +275,18 @@ class KinoPlanner:
         guide: Guide | None = None
         if name == "rrt" and s.guide_bias > 0.0:
             guide = corridor_guide(self, p0, g0)
-        ss, _space, counters = build_simple_setup(self, p0, v0, g0, goal, name, seed, guide)
-        ss.solve(max(limit - (time.perf_counter() - t0), 1e-3))
+        run = solve_with_restarts(self, p0, v0, g0, goal, name, seed, guide, t0 + limit)
+        ss = run.setup
         solve_time = time.perf_counter() - t0
         extras = {
-            "validity_checks": counters[0],
+            **run.to_dict(),
             "distance_queries": self.collision.distance_queries,
             "step_s": self.step_s,
             "step_m": self.step_m,
         }
         if guide is not None:
             extras["guide"] = guide.to_dict()
-        if not ss.haveExactSolutionPath():
+        if not run.solved:
             if provably_disconnected(
                 self.collision,
                 [*p0, self.z_plane_m],

@@ -135,7 +135,7 @@ def build_simple_setup(
     ss.setStartState(start)
     guided = name == "rrt" and guide is not None and guide.found
     bias, share = rrt_goal_bias(s.guide_bias, guided)
-    sampler = CorridorSampler(guide if guided else None, g0, share, b.max_speed_mps * w, seed)
+    sampler = CorridorSampler(guide if guided else None, g0, share, w, b.max_speed_mps, c1, seed)
     goal_region = _GoalRegion(
         si, d, g0, goal.tolerance_m, s.goal_velocity_tolerance_mps, w, sampler
     )
