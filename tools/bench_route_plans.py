@@ -5,11 +5,11 @@ on a base ISS scenario, builds each route's global planner as a run does
 (:func:`rattle6d.loop.components.build_global_planner`, the prior mass) and plans
 once from the start at rest with the seed the loop's first plan uses
 (``--run-seed`` plus the scenario's ``global_planner.seed``). Prints a row per
-route (status, plan time, OMPL time, guide time and sub-goals) and the median
+route (status, plan time, OMPL time, guide time, RRT attempts) and the median
 and spread of the times; writes everything to JSON.
 
     python tools/bench_route_plans.py [--n 30] [--seed 0] [--routes 10,15]
-        [--run-seed 0] [--override global_planner.guide=\\"never\\" ...]
+        [--run-seed 0] [--override global_planner.guide_bias=0 ...]
         [--out tools/out/bench_route_plans.json]
 """
 
@@ -104,8 +104,9 @@ def main() -> int:
         print(
             f"{r.name:<28} {' -> '.join(r.modules):<30} {row['status']:<8} "
             f"plan {plan.solve_time_s:6.2f} s  ompl {row['ompl_solve_time_s'] or 0:6.2f} s  "
-            f"guide {guide.get('time_s', 0.0):5.2f} s {guide.get('used', '-')!s:<5} "
-            f"sub-goals {len(guide.get('subgoals_m', []))}",
+            f"guide {guide.get('time_s', 0.0):5.2f} s  attempts {row['attempts'] or 1} "
+            f"(last guided {plan.extras.get('guided', False)!s:<5})  "
+            f"checks {row['validity_checks']}",
             flush=True,
         )
     solved = [x for x in rows if x["status"] == "solved"]
@@ -125,12 +126,13 @@ def main() -> int:
             "solve_time_s": _stats(x["solve_time_s"] for x in rows),
             "solve_time_solved_s": _stats(x["solve_time_s"] for x in solved),
             "guide_time_s": _stats(x["guide"].get("time_s") for x in rows),
-            "guided": sum(bool(x["guide"].get("used")) for x in rows),
+            "restarted": sum((x["attempts"] or 1) > 1 for x in rows),
+            "attempts": _stats(x["attempts"] for x in rows),
         },
     }
     sm = doc["summary"]
-    print(f"\nsolved {sm['solved']}/{sm['routes']} {sm['statuses']}, guided {sm['guided']}")
-    for key in ("solve_time_s", "solve_time_solved_s", "guide_time_s"):
+    print(f"\nsolved {sm['solved']}/{sm['routes']} {sm['statuses']}, restarted {sm['restarted']}")
+    for key in ("solve_time_s", "solve_time_solved_s", "guide_time_s", "attempts"):
         st = sm[key]
         if st is not None:
             print(
