@@ -35,15 +35,15 @@ def _box(center, size) -> AlignedBox:
     return AlignedBox(tuple(c - h), tuple(c + h))  # type: ignore[arg-type]
 
 
-#: Three 2 m modules joined by two 0.4 m square hatches, 0.4 m deep, at right angles:
-#: A (x 0..2) -> hatch along x -> B -> hatch along y -> C; a 0.3 m cube clears a hatch
-#: by 5 cm per side.
+#: Three 2 m modules joined by two 0.5 m square hatches, 0.4 m deep, at right angles:
+#: A (x 0..2) -> hatch along x -> B -> hatch along y -> C; a 0.3 m cube (0.34 m with the
+#: planner's margin) clears a hatch by 8 cm per side.
 TWO_HATCHES = World(
     keep_in=(
         AlignedBox((0.0, 0.0, 0.0), (2.0, 2.0, 2.0)),
-        _box((2.2, 0.4, 1.0), (0.4, 0.4, 0.4)),
+        _box((2.2, 0.4, 1.0), (0.4, 0.5, 0.5)),
         AlignedBox((2.4, 0.0, 0.0), (4.4, 3.0, 2.0)),
-        _box((4.0, 3.2, 1.0), (0.4, 0.4, 0.4)),
+        _box((4.0, 3.2, 1.0), (0.5, 0.4, 0.5)),
         AlignedBox((3.0, 3.4, 0.0), (5.0, 5.4, 2.0)),
     )
 )
@@ -80,7 +80,7 @@ def guided(scenario):
 
 def test_the_ball_chain_is_a_chain_of_overlapping_free_balls(scenario):
     kp = _planner(scenario)
-    c = 0.01
+    c = 0.02
     chain = ball_chain(kp.collision, START_M, GOAL.position_m, clearance_m=c, cell_m=0.05)
     assert chain is not None and balls_join(kp.collision, START_M, GOAL.position_m)
     np.testing.assert_array_equal(chain.centers_m[0], START_M)
@@ -136,13 +136,13 @@ def test_the_guide_needs_far_less_work_than_the_plain_rrt(scenario, guided):
 
 
 def test_restarts_are_capped_by_work_and_deterministic(scenario):
-    kp = _planner(scenario, restart_validity_checks=3000)
-    first = kp.solve(START_M, (0.0, 0.0, 0.0), GOAL, seed=5)
-    again = kp.solve(START_M, (0.0, 0.0, 0.0), GOAL, seed=5)
+    kp = _planner(scenario)
+    first = kp.solve(START_M, (0.0, 0.0, 0.0), GOAL, seed=4)
+    again = kp.solve(START_M, (0.0, 0.0, 0.0), GOAL, seed=4)
     assert first.solved, first.message
-    assert first.extras["attempts"] > 1  # 3000 checks do not cross two hatches at once
+    assert first.extras["attempts"] > 1  # seed 4 alone does not make it in 150000 checks
     assert first.extras["attempts"] == again.extras["attempts"]
-    assert first.extras["attempt_seed"] == attempt_seed(5, first.extras["attempts"] - 1)
+    assert first.extras["attempt_seed"] == attempt_seed(4, first.extras["attempts"] - 1)
     assert first.extras["guided"] == ((first.extras["attempts"] - 1) % 2 == 0)
     np.testing.assert_array_equal(first.states, again.states)
     independent_check(first, scenario, CUBE)
@@ -166,4 +166,5 @@ def test_no_chain_means_no_guide_and_the_plain_rrt(scenario):
     guide = corridor_guide(walled, START_M, GOAL.position_m)
     assert not guide.found and guide.to_dict()["balls"] == 0
     plan = walled.solve(START_M, (0.0, 0.0, 0.0), GOAL, seed=1, time_limit_s=2.0)
-    assert not plan.solved and "cut off" in plan.message
+    assert not plan.solved and not plan.extras["guide"]["found"]
+    assert plan.extras["attempts"] >= 1 and not plan.extras["guided"]
