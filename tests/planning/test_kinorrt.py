@@ -110,9 +110,13 @@ def test_refused_start_and_goal(granite):
 
 def test_replan_from_a_moving_state_around_a_new_obstacle(granite):
     s, parts = granite
-    # the raw OMPL plan wanders: an obstacle on it 0.8 of the way is far enough ahead
+    # the raw plain-RRT plan wanders: an obstacle on it 0.8 of the way is far enough ahead
+    # (and clear of the goal); the replan is the default one, guided
     raw = dataclasses.replace(
-        s, global_planner=dataclasses.replace(s.global_planner, smoothing=False)
+        s,
+        global_planner=dataclasses.replace(
+            s.global_planner, smoothing=False, guide_bias=0.0, restart_validity_checks=0
+        ),
     )
     old = plan_scenario(raw, seed=1, parts=parts)
     T = old.duration_s

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from rattle6d.cli.plan import add_plan_parser, plan_command
+from rattle6d.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -46,7 +47,9 @@ def test_json_summary_and_out_file(tmp_path, capsys):
     ):
         assert key in summary
     assert summary["solved"] is True and summary["seed"] == 2
-    assert summary["smoothing"]["length_m"] <= summary["smoothing"]["raw_length_m"]
+    # the raw plan stops inside the goal region, the smoothed one goes on to its centre
+    tolerance = load_scenario(SCENARIOS / "granite_short.toml").goal.tolerance_m
+    assert summary["smoothing"]["length_m"] <= summary["smoothing"]["raw_length_m"] + tolerance
     assert len(summary["waypoints"][0]) == 4  # x, y, vx, vy
     full = json.loads(out.read_text())
     assert full["scenario"] == "granite_short"
