@@ -21,6 +21,11 @@ latter only (a Python state sampler is not called), so the goal region draws
 the corridor targets (:meth:`CorridorSampler.sample`) and the RRT's goal bias
 is raised to ``guide_bias + 0.05``.
 
+The chain exists only where the lattice resolves the passage (two balls one
+step apart overlap when the clearance there exceeds half a step, 2.5 cm on the
+ISS); without one, or when the capped search gives up, every attempt is a
+plain RRT's.
+
 Determinism: the chain depends on the world and the endpoints only; the
 targets come from a NumPy generator seeded with the planner seed, drawn in the
 RRT's own (deterministic) order.
@@ -28,7 +33,6 @@ RRT's own (deterministic) order.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -107,6 +111,7 @@ def corridor_guide(
     # sweep margin at rest: a state is valid at speed v when d > c0 + c1 v
     clearance = 0.5 * planner.accel_norm_mps2 * planner.step_s**2
     t0 = time.perf_counter()
+    queries = planner.collision.distance_queries
     chain = ball_chain(
         planner.collision,
         planner._xyz(start_m),
@@ -118,7 +123,8 @@ def corridor_guide(
     )
     dt = time.perf_counter() - t0
     if chain is None:
-        return Guide(np.zeros((0, d)), np.zeros(0), clearance, dt, 0)
+        spent = planner.collision.distance_queries - queries
+        return Guide(np.zeros((0, d)), np.zeros(0), clearance, dt, spent)
     return Guide(
         chain.centers_m[:, :d].copy(), chain.radii_m.copy(), clearance, dt, chain.distance_queries
     )
@@ -203,4 +209,4 @@ def rrt_goal_bias(guide_bias: float, guided: bool) -> tuple[float, float]:
     if not guided or guide_bias <= 0.0:
         return GOAL_SHARE, 0.0
     bias = min(guide_bias + GOAL_SHARE, 1.0)
-    return bias, 1.0 - GOAL_SHARE / bias if math.isfinite(bias) else 0.0
+    return bias, 1.0 - GOAL_SHARE / bias
