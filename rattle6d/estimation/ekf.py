@@ -306,9 +306,12 @@ class ParameterEkf(EkfCore):
         standard deviations of a chi-square sum of the history's size: a step that
         diverges on bad data is undone, while the running filter's lower cost (it
         adapts its linearisation point as it goes) does not block the passes.
+        A pass from a plausible body to an implausible one is undone as well; one
+        back to a plausible body is kept whatever its cost.
         """
         hist, counters, report = self._history, self.counters, self.last_report
         best, best_cost, best_arm = self._state(), hist.cost, self._arm_eta
+        best_ok = self._is_plausible()
         self.counters = EkfCounters()  # the passes' own counts are not the run's
         for _ in range(self.settings.relinearisation_iterations):
             eta_lin = self.eta.copy()
@@ -324,12 +327,15 @@ class ParameterEkf(EkfCore):
                     cost += self._cost(self.correct(item))
             if start >= len(hist.ops):
                 checkpoint = (self._state(), start)
+            if not (np.isfinite(cost) and np.all(np.isfinite(self.P))):
+                break
+            ok = self._is_plausible()
+            if best_ok and not ok:  # diverged into a body the robot cannot be
+                break
             worse = cost - best_cost > 3.0 * np.sqrt(2.0 * self.nv * len(hist.ops))
-            if not (np.isfinite(cost) and np.all(np.isfinite(self.P))) or worse:
+            if worse and (ok == best_ok):  # back to a plausible body is never worse
                 break
-            if not self._is_plausible():  # diverged into a body the robot cannot be
-                break
-            best, best_cost, best_arm = self._state(), cost, self._arm_eta
+            best, best_cost, best_arm, best_ok = self._state(), cost, self._arm_eta, ok
             self._checkpoint = checkpoint
             step = self.eta - eta_lin
             if step @ np.linalg.solve(self.parameter_covariance, step) < CONVERGED:
