@@ -26,29 +26,13 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "tools" / "out" / "bench_route_plans.json"
 
 
-def _stats(values) -> dict | None:
-    a = np.asarray([v for v in values if v is not None], dtype=float)
-    if a.size == 0:
-        return None
-    return {
-        "median": float(np.median(a)),
-        "p5": float(np.percentile(a, 5)),
-        "p95": float(np.percentile(a, 95)),
-        "min": float(a.min()),
-        "max": float(a.max()),
-        "n": int(a.size),
-    }
-
-
 def main() -> int:
     sys.path.insert(0, str(ROOT / "tools"))
-    from bench_iss_routes import parse_indices
+    from bench_iss_routes import _stats, parse_indices
 
     import rattle6d
     from rattle6d.loop.components import build_global_planner
