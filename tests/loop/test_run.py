@@ -188,10 +188,7 @@ obstacle = { type = "sphere", center_m = [-0.35, 0.1], radius_m = 0.04, name = "
     )
     path = tmp_path / "granite_obstacle.toml"
     path.write_text(text)
-    # the tool drops ahead of the robot on the plain RRT's plan (the guided one passes there
-    # earlier and the robot would be under it): plan as the plain RRT
-    plain = ["global_planner.guide_bias=0", "global_planner.restart_validity_checks=0"]
-    scenario = rattle6d.load_scenario(path, overrides=plain)
+    scenario = rattle6d.load_scenario(path)
     result = rattle6d.run(scenario, seed=0)
     s = result.summary
     assert s["fallbacks"]["global_replans"] >= 1
