@@ -28,9 +28,14 @@ from rattle6d.collision.robot_volume import hull_points
 from rattle6d.collision.world import CollisionWorld
 
 
+def reach_of_parts_m(parts) -> float:
+    """Largest distance from CM0 to a hull point of collision parts [m]."""
+    return float(np.linalg.norm(hull_points(parts), axis=1).max())
+
+
 def parts_reach_m(world: CollisionWorld) -> float:
     """Largest distance from CM0 to a hull point of the robot's exact parts [m]."""
-    return float(np.linalg.norm(hull_points(world.parts), axis=1).max())
+    return reach_of_parts_m(world.parts)
 
 
 def poses_are_free(

@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from rattle6d.collision.build import build_collision_world
+from rattle6d.collision.pose_sweep import reach_of_parts_m
 from rattle6d.collision.robot_volume import CollisionPartLike
 from rattle6d.collision.world import CollisionWorld
 from rattle6d.control.rti import RtiController
@@ -22,7 +23,7 @@ from rattle6d.dynamics.state import rotation_from_quat_xyzw
 from rattle6d.estimation.arm_modes import ArmModes
 from rattle6d.estimation.ekf import ParameterEkf
 from rattle6d.estimation.settings import NoiseModel
-from rattle6d.loop.model_guard import ModelGuard, robot_reach_m
+from rattle6d.loop.model_guard import ModelGuard
 from rattle6d.loop.solver_cache import LOCAL_PLANNERS
 from rattle6d.model.limits import Limits
 from rattle6d.model.mode import ModeSpec
@@ -98,9 +99,8 @@ def build_estimator(scenario: Scenario, robot: Robot) -> ParameterEkf:
     noise = filter_noise(scenario.simulator, scenario.limits, scenario.mode)
     arm = arm_modes(scenario.simulator, robot, noise)
     prior = prior_body(scenario, robot)
-    guard = ModelGuard(
-        None, prior, scenario.estimator.plausible_mass_factor, robot_reach_m(robot.collision_parts)
-    )
+    reach = reach_of_parts_m(robot.collision_parts)
+    guard = ModelGuard(None, prior, scenario.estimator.plausible_mass_factor, reach)
     return ParameterEkf(
         scenario.mode, prior, scenario.estimator, noise, arm=arm, plausible=guard.admits
     )

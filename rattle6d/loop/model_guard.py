@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rattle6d.collision.pose_sweep import hull_points
+from rattle6d.collision.pose_sweep import reach_of_parts_m
 from rattle6d.estimation.estimate import Estimate
 from rattle6d.model.parameters import InertialParameters
 from rattle6d.model.plausibility import second_moment_trace_kgm2
@@ -53,11 +53,6 @@ def plausible(
     return ball_radius_m is None or second_moment_trace_kgm2(body) <= mass * ball_radius_m**2
 
 
-def robot_reach_m(parts) -> float:
-    """Radius of the ball about CM0 holding the robot's exact parts [m]."""
-    return float(np.linalg.norm(hull_points(parts), axis=1).max())
-
-
 class ModelGuard:
     """Keeps the last plausible estimate and counts the implausible ones.
 
@@ -86,7 +81,7 @@ class ModelGuard:
     def of_run(cls, components, mass_factor: float | None) -> ModelGuard:
         """The guard of a run: its filter's prior, the ball holding its robot's parts."""
         estimator = components.estimator
-        radius = robot_reach_m(components.robot.collision_parts)
+        radius = reach_of_parts_m(components.robot.collision_parts)
         return cls(estimator.estimate(), estimator.coordinates.reference, mass_factor, radius)
 
     def admits(self, estimate: Estimate) -> bool:
