@@ -1,8 +1,9 @@
 """Actuator and motion limits of the robot: one definition for every layer.
 
-The actuators saturate at the force and torque bounds (the truth simulator),
-the NMPC and the local planner keep their inputs inside them, and the global
-planner derives its attitude-independent force bound from them. The motion
+The actuators saturate at the force and torque bounds (the truth simulator)
+and the NMPC keeps its inputs inside them. The planners also keep the flight
+mode's acceleration: the global planner in its attitude-independent force
+bound, the local planner per body axis. The motion
 limits default to an Astrobee flight mode (NASA flight software,
 ``gnc.config``); the force and torque bounds to those of NASA's own MPC.
 """
@@ -80,3 +81,14 @@ class Limits(Settings):
     def wrench_bound(self, mode: ModeSpec | str) -> np.ndarray:
         """Symmetric per-axis bound of the mode's wrench vector (``-u_max <= u <= u_max``)."""
         return mode_spec(mode).wrench(self.force_body_N, self.torque_body_Nm)
+
+    def planned_wrench_bound(self, mode: ModeSpec | str, mass_kg: float) -> np.ndarray:
+        """The wrench bound a plan keeps: each force axis also within ``mass * accel_mps2``.
+
+        Astrobee's planners keep the flight mode's acceleration and leave the
+        rest of the actuators' authority to the controller. Per body axis, the
+        box holds every force of norm ``mass * accel_mps2``, so it admits what the
+        global planner plans (see :func:`~rattle6d.planning.kinorrt.translational_bounds`).
+        """
+        force = np.minimum(self.force_body_N, float(mass_kg) * self.accel_mps2)
+        return mode_spec(mode).wrench(force, self.torque_body_Nm)

@@ -73,11 +73,13 @@ def twists(mode, states):
     return states[:, 7:13] if mode == "iss" else states[:, 3:6]
 
 
-def check_feasible(planner, plan, states_pin, waypoint):
+def check_feasible(planner, plan, states_pin, waypoint, eta):
     """Every constraint on the Pinocchio re-simulation of the planned inputs."""
     cfg, lim = planner.settings, planner.limits
     lay = planner.dynamics.mode
-    u_max = planner.u_max
+    mass = planner._named(eta)[0]
+    u_max = planner.input_bound(mass)
+    assert np.all(u_max <= planner.u_max)
     assert np.all(np.abs(plan.inputs) <= u_max * (1 + 1e-6) + 1e-9)
     np.testing.assert_allclose(states_pin, plan.states, atol=2e-6)
     for x in states_pin[1:]:
@@ -181,7 +183,7 @@ def test_information_aware_plan_beats_gamma_zero_granite(
         assert plan.success, plan.message
         assert plan.status == "solved" and plan.fallback_used is None
         states_pin = simulate_pinocchio("granite", GRANITE_BODY, START, plan.inputs, plan.dt_s)
-        check_feasible(granite_planner, plan, states_pin, WAYPOINT)
+        check_feasible(granite_planner, plan, states_pin, WAYPOINT, eta)
         # information of the Pinocchio trajectory, by the estimator's FIM code
         f = fisher_information(
             fisher, twists("granite", states_pin).T, plan.inputs.T, eta, plan.dt_s
@@ -201,7 +203,7 @@ def test_warm_start_receding_horizon(granite_planner, granite_prior):
     m, cx, cy, izz = np.asarray(granite_planner.parameter_map(eta * 1.01)).ravel()
     body = InertialParameters(m, [cx, cy, 0.0], np.diag([izz, izz, izz]))
     states_pin = simulate_pinocchio("granite", body, x_now, second.inputs, second.dt_s)
-    check_feasible(granite_planner, second, states_pin, WAYPOINT)
+    check_feasible(granite_planner, second, states_pin, WAYPOINT, eta * 1.01)
 
 
 def test_capped_warm_replan_is_feasible_and_informative(capped_planner, granite_prior):
@@ -216,7 +218,7 @@ def test_capped_warm_replan_is_feasible_and_informative(capped_planner, granite_
     assert second.success and second.status == "solved", second.message
     assert second.iterations <= WARM_CAPPED_ATTEMPTS * (cap + 1), second.message
     states_pin = simulate_pinocchio("granite", GRANITE_BODY, x_now, second.inputs, second.dt_s)
-    check_feasible(granite_planner, second, states_pin, WAYPOINT)
+    check_feasible(granite_planner, second, states_pin, WAYPOINT, eta)
     tracking = granite_planner.plan(x_now, WAYPOINT, eta, prior, 0.0, weights=w, warm_start=False)
     assert second.criterion < 0.8 * tracking.criterion, (second.criterion, tracking.criterion)
 
@@ -231,7 +233,7 @@ def test_capped_cold_plan_is_feasible_and_informative(capped_planner, granite_pr
     assert plan.success and plan.status == "solved", plan.message
     assert plan.iterations <= cap + 1, plan.message
     states_pin = simulate_pinocchio("granite", GRANITE_BODY, START, plan.inputs, plan.dt_s)
-    check_feasible(granite_planner, plan, states_pin, WAYPOINT)
+    check_feasible(granite_planner, plan, states_pin, WAYPOINT, eta)
     tracking = granite_planner.plan(START, WAYPOINT, eta, prior, 0.0, weights=w, warm_start=False)
     assert plan.criterion < 0.8 * tracking.criterion, (plan.criterion, tracking.criterion)
 
@@ -294,7 +296,7 @@ def test_iss_information_aware_plan_beats_gamma_zero():
         plan = planner.plan(x0, xg, eta, prior, gamma, weights=w, warm_start=False)
         assert plan.success, plan.message
         states_pin = simulate_pinocchio("iss", ISS_BODY, x0, plan.inputs, plan.dt_s)
-        check_feasible(planner, plan, states_pin, xg)
+        check_feasible(planner, plan, states_pin, xg, eta)
         f = fisher_information(fisher, twists("iss", states_pin).T, plan.inputs.T, eta, plan.dt_s)
         outcome[gamma] = criterion_value(prior + f, w, "A")
     assert outcome[10.0] < 0.9 * outcome[0.0], outcome
@@ -332,3 +334,31 @@ def test_replan_deadline_abandons_a_hung_solve_and_falls_back(granite_coords, gr
     assert plan.status == "deadline" and not plan.success
     assert plan.deadline_misses == 1  # the rest of the chain found no time left
     assert plan.fallback_used == "shifted_previous"
+
+
+def test_plan_keeps_the_flight_modes_acceleration(granite_coords, granite_prior):
+    """Each force axis within mass * accel_mps2 (the flight mode), the bound active."""
+    eta, prior, w = granite_prior
+    mass = GRANITE_BODY.mass_kg
+    peaks = {}
+    for accel in (0.01, 1.0):  # the flight mode's bound below / above the actuators'
+        limits = Limits(
+            force_body_N=LIMITS.force_body_N, torque_body_Nm=LIMITS.torque_body_Nm, accel_mps2=accel
+        )
+        planner = LocalPlanner(
+            LocalPlannerSettings(),
+            "granite",
+            limits,
+            TWIST_STD,
+            GRANITE_WORLD,
+            granite_coords.to_named_fn,
+        )
+        bound = planner.input_bound(mass)
+        np.testing.assert_allclose(bound[:2], np.minimum(0.4, mass * accel))
+        plan = planner.plan(START, WAYPOINT, eta, prior, 0.0, weights=w, warm_start=False)
+        assert plan.success, plan.message
+        states_pin = simulate_pinocchio("granite", GRANITE_BODY, START, plan.inputs, plan.dt_s)
+        check_feasible(planner, plan, states_pin, WAYPOINT, eta)
+        peaks[accel] = float(np.max(np.abs(plan.inputs[:, :2])))
+    assert peaks[0.01] == pytest.approx(mass * 0.01, rel=1e-3)  # saturated at the bound
+    assert peaks[1.0] > 1.2 * mass * 0.01  # the actuators alone allow more

@@ -34,7 +34,7 @@ def test_pd_rollout_function_matches_numpy(mode):
     model = InformationModel(FreeFlyerDynamics(mode, "named"), np.full(nv, 0.002))
     dt, n, period = 0.3, 12, 4.0
     states, inputs = pd_rollout(model, x0, target, named, named, u_max, dt, n, period)
-    x_fn, u_fn = pd_rollout_function(model, u_max, dt, n, period)(x0, target, named, named)
+    x_fn, u_fn = pd_rollout_function(model, dt, n, period)(x0, target, named, named, u_max)
     np.testing.assert_allclose(np.asarray(u_fn).T, inputs, atol=1e-12)
     np.testing.assert_allclose(np.asarray(x_fn).T, states[1:], atol=1e-12)
     assert np.any(np.abs(inputs) >= u_max - 1e-12)  # the saturation is exercised

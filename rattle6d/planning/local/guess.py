@@ -94,18 +94,19 @@ def shifted(
 
 
 def pd_rollout_function(
-    model: InformationModel, u_max: np.ndarray, dt_s: float, steps: int, period_s: float
+    model: InformationModel, dt_s: float, steps: int, period_s: float
 ) -> ca.Function:
     """:func:`pd_rollout` toward a target as one CasADi Function (built once, ~10x faster).
 
     Returns:
-        ``(x_start, target, named, eta) -> (states (nx, steps), inputs (nu, steps))``,
+        ``(x_start, target, named, eta, u_max) -> (states (nx, steps), inputs (nu, steps))``,
         the states after each step (``x_start`` excluded).
     """
     dyn, mode = model.dynamics, model.mode
     nx = model.nx
     x, target = ca.MX.sym("x", nx), ca.MX.sym("target", nx)
     named, eta = ca.MX.sym("named", dyn.ntheta), ca.MX.sym("eta", model.neta)
+    lim = ca.MX.sym("u_max", model.nu)
     omega = 2 * np.pi / period_s
     npos = mode.n_lin
     inertia = named[mode.moments]
@@ -120,8 +121,7 @@ def pd_rollout_function(
     v_ref, w_ref = target[mode.velocity], target[mode.angular_velocity]
     force = named[0] * (omega**2 * e_pos - 2 * omega * (v - v_ref))
     torque = inertia * (omega**2 * e_att - 2 * omega * (w - w_ref))
-    lim = ca.DM(u_max)
     u = ca.fmin(ca.fmax(ca.vertcat(force, torque), -lim), lim)
     x_next = model.step(x, u, eta, dt_s)
-    one = ca.Function("pd_step", [x, target, named, eta], [x_next, u])
+    one = ca.Function("pd_step", [x, target, named, eta, lim], [x_next, u])
     return one.mapaccum("pd_rollout", steps, [0], [0])

@@ -92,9 +92,9 @@ class LocalPlanner:
             self.relative_weights = np.ones(self.neta)
         self.nlps = NlpSet(self.model, settings, self.strategy, limits, constraints)
         self.criterion_fn = build_criterion_function(self.neta, settings.criterion)
-        self.u_max = self.nlps.u_max
+        self.u_max = limits.wrench_bound(mode)  # the actuators'; a plan keeps input_bound
         n, dt = settings.horizon_steps, settings.dt_s
-        self._pd_cold_fn = pd_rollout_function(self.model, self.u_max, dt, n, 0.8 * n * dt)
+        self._pd_cold_fn = pd_rollout_function(self.model, dt, n, 0.8 * n * dt)
         self._previous: LocalPlan | None = None
         self._last_eta: np.ndarray | None = None
         self._deadline: float | None = None
@@ -104,6 +104,10 @@ class LocalPlanner:
     def reset(self) -> None:
         """Forget the previous plan (the next call is a cold start)."""
         self._previous = None
+
+    def input_bound(self, mass_kg: float) -> np.ndarray:
+        """Input bound of a plan for the estimated mass (the flight mode's acceleration)."""
+        return self.limits.planned_wrench_bound(self.mode, mass_kg)
 
     def information_weights(self, prior_information: np.ndarray) -> np.ndarray:
         """Default criterion weights ``relative / max(std_prior, std_floor)^2``."""
@@ -150,6 +154,7 @@ class LocalPlanner:
                 named_of=self._named,
                 default_weights=self.information_weights,
                 std_floor=self.std_floor,
+                input_bound=self.input_bound,
             )
         except InvalidProblem as err:
             g = float(gamma) if np.isfinite(gamma) else 0.0
@@ -182,7 +187,7 @@ class LocalPlanner:
         else:
             warm = False
             x_pd, u_pd = self._pd_cold_fn(
-                problem.x_start, problem.waypoint, problem.named, problem.eta
+                problem.x_start, problem.waypoint, problem.named, problem.eta, problem.u_max
             )
             states = np.vstack([problem.x_start[None, :], np.asarray(x_pd).T])
             inputs = np.asarray(u_pd).T
@@ -298,10 +303,9 @@ class LocalPlanner:
             states[0] = prev.states[min(_closest(prev.states, x0, self.model), n)]
             kind = Fallback.SHIFTED_PREVIOUS
         elif x_ok and self._last_eta is not None:
-            eta = self._last_eta
-            states, inputs = pd_rollout(
-                self.model, x_start, None, self._named(eta), eta, self.u_max, dt, n, 1.0
-            )
+            eta, named = self._last_eta, self._named(self._last_eta)
+            bound = self.input_bound(named[0])
+            states, inputs = pd_rollout(self.model, x_start, None, named, eta, bound, dt, n, 1.0)
             kind = Fallback.BRAKING
         else:
             x0 = x_start if x_ok else np.zeros(self.model.nx)

@@ -28,6 +28,7 @@ class LocalProblem:
         gamma: Information weight (>= 0).
         weights: Criterion weight per parameter.
         scale: Prior std floored (the information's scaling).
+        u_max: Input bound of this replan (symmetric, per input).
     """
 
     x_start: np.ndarray
@@ -38,6 +39,7 @@ class LocalProblem:
     gamma: float
     weights: np.ndarray
     scale: np.ndarray
+    u_max: np.ndarray
 
 
 def local_problem(
@@ -52,8 +54,9 @@ def local_problem(
     named_of: Callable[[np.ndarray], np.ndarray],
     default_weights: Callable[[np.ndarray], np.ndarray],
     std_floor: np.ndarray,
+    input_bound: Callable[[float], np.ndarray],
 ) -> LocalProblem:
-    """Check a replan's inputs.
+    """Check a replan's inputs; ``input_bound(mass_kg)`` gives the replan's input bound.
 
     Raises:
         InvalidProblem: Wrong size, non-finite, non-physical or not positive definite.
@@ -90,6 +93,6 @@ def local_problem(
     if w.shape != (ne,) or not np.all(np.isfinite(w)) or np.any(w < 0):
         raise InvalidProblem(f"weights must be {ne} finite values >= 0")
     std = np.sqrt(np.diag(np.linalg.inv(prior)))
-    return LocalProblem(
-        x_start, waypoint, eta, named, prior, float(gamma), w, np.maximum(std, std_floor)
-    )
+    scale = np.maximum(std, std_floor)
+    u_max = np.asarray(input_bound(float(named[0])), dtype=float)
+    return LocalProblem(x_start, waypoint, eta, named, prior, float(gamma), w, scale, u_max)

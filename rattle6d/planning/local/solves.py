@@ -57,7 +57,6 @@ class NlpSet:
     ) -> None:
         self.model, self.settings, self.strategy = model, settings, strategy
         self.limits, self.constraints = limits, tuple(constraints)
-        self.u_max = limits.wrench_bound(model.mode)
         self._libraries: dict[str, CompiledNlp | None] = {}
         self._worker = DeadlineWorker()  # the solves' process, forked on the first one
         f = strategy.formulation
@@ -172,9 +171,8 @@ class NlpSet:
         proj = self.directions(problem, states, inputs) if projected else None
         p = self._parameters(problem, gamma, proj)
         w0 = self._pack(nlp, problem, states, inputs, proj)
-        call = self._call(
-            nlp, deadline, x0=w0, p=p, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg
-        )
+        lbx, ubx = self._variable_bounds(nlp, problem)
+        call = self._call(nlp, deadline, x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg)
         if isinstance(call, SolveOutcome):
             return replace(call, gamma=gamma, wall_s=time.perf_counter() - t0)
         sol, stats = call
@@ -247,6 +245,15 @@ class NlpSet:
         return b_inv[:, None] * vec[:, order] / np.sqrt(mu_r)[None, :], mu_r
 
     # ---- internals ----------------------------------------------------------------------
+    @staticmethod
+    def _variable_bounds(nlp: BuiltNlp, problem: LocalProblem) -> tuple[np.ndarray, np.ndarray]:
+        """The NLP's variable bounds with the replan's input bound on every input."""
+        ubx = nlp.ubx.copy()
+        ubx[np.concatenate(nlp.u_index)] = np.tile(problem.u_max, len(nlp.u_index))
+        lbx = nlp.lbx.copy()
+        lbx[np.concatenate(nlp.u_index)] = -ubx[np.concatenate(nlp.u_index)]
+        return lbx, ubx
+
     def _parameters(self, problem: LocalProblem, gamma: float, proj) -> np.ndarray:
         s = problem.scale
         prior_scaled = s[:, None] * problem.prior * s[None, :]
@@ -269,7 +276,7 @@ class NlpSet:
         model, nx = self.model, self.model.nx
         w0 = np.zeros(nlp.nw)
         w0[np.concatenate([idx[:nx] for idx in nlp.z_index])] = np.ravel(states)
-        w0[np.concatenate(nlp.u_index)] = np.ravel(np.clip(inputs, -self.u_max, self.u_max))
+        w0[np.concatenate(nlp.u_index)] = np.ravel(np.clip(inputs, -problem.u_max, problem.u_max))
         if nlp.formulation == "tracking":
             return w0
         ni = self.strategy.info_steps
@@ -292,7 +299,7 @@ class NlpSet:
 
     def _accept_capped(self, nlp: BuiltNlp, problem: LocalProblem, inputs, proj, p):
         """A capped iterate's inputs, re-simulated; ``None`` unless every constraint holds."""
-        inputs = np.clip(inputs, -self.u_max, self.u_max)
+        inputs = np.clip(inputs, -problem.u_max, problem.u_max)
         states = self.rollout(problem.x_start, inputs, problem.eta)
         if not np.all(np.isfinite(states)):
             return None
