@@ -22,7 +22,7 @@ import warnings
 
 import casadi as ca
 
-from rattle6d.control.codegen import compile_functions
+from rattle6d.codegen import compile_functions
 from rattle6d.dynamics.free_flyer import FreeFlyerDynamics, quaternion_multiply
 from rattle6d.model.mode import ModeSpec, mode_spec
 from rattle6d.solver_store import compiler_available

@@ -150,7 +150,8 @@ class ArmModes:
             ``(Phi^k, S1, S2, T)``: the flex states after the steps are
             ``Phi^k x + S1 s + S2 (l_0 - s)`` for the saturated command ``s`` and
             the lag state ``l_0`` (applied values ``l_j = s + (l_0 - s) decay^j``
-            held over step j); ``T[j] = Phi^{k-j} Gamma`` maps step j's wrench noise.
+            held over step j); ``T = [Phi^{k-1} Gamma ... Phi Gamma  Gamma]`` maps the
+            steps' wrench noises, stacked, to the flex states.
         """
         key = (k, round(h_s, 12), round(decay, 12))
         if key not in self._blocks:
@@ -165,12 +166,19 @@ class ArmModes:
             terms.reverse()  # terms[j - 1] = Phi^(k - j) Gamma
             s1 = sum(terms)
             s2 = sum(decay ** (j + 1) * t for j, t in enumerate(terms))
-            self._blocks[key] = (np.linalg.matrix_power(phi, k), s1, s2, np.array(terms))
+            stacked = np.concatenate(terms, axis=1)
+            self._blocks[key] = (np.linalg.matrix_power(phi, k), s1, s2, stacked)
         return self._blocks[key]
+
+    @staticmethod
+    def noise_covariance(stacked: np.ndarray, wrench_var: np.ndarray) -> np.ndarray:
+        """Covariance the steps' white wrench noise (per-step variance) adds to the states."""
+        k = stacked.shape[1] // wrench_var.shape[0]
+        return (stacked * np.tile(wrench_var, k)) @ stacked.T
 
     def stationary_covariance(self, wrench_var: np.ndarray) -> np.ndarray:
         """Covariance of the states under white actuator noise alone (one step per period)."""
         k, h = self.steps(self.period_s if self.period_s > 0 else 1e-3)
-        phi, _, _, terms = self.blocks(k, h, 0.0)
-        q = np.einsum("kij,j,klj->il", terms, wrench_var, terms)
+        phi, _, _, stacked = self.blocks(k, h, 0.0)
+        q = self.noise_covariance(stacked, wrench_var)
         return sla.solve_discrete_lyapunov(phi, q)

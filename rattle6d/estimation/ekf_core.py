@@ -57,7 +57,7 @@ class EkfCore:
         self.noise = n = noise
         estimated = s.parameters or mode.default_estimated
         self.coordinates = ParameterCoordinates(mode, estimated, prior)
-        self.model = TwistModel(self.coordinates)
+        self.model = TwistModel(self.coordinates, compile=s.compile)
         self.mode = mode
         self.arm = arm
         self.actuators = ActuatorModel(n)
@@ -94,6 +94,9 @@ class EkfCore:
         self._in = [np.zeros(nv), np.zeros(nv), np.zeros(np_), np.zeros(1)]
         self._out = [np.zeros(nv), np.zeros(nv * nv), np.zeros(nv * nv), np.zeros(nv * np_)]
         self._f = np.eye(self.n)  # transition matrix, blocks rewritten each step
+        self._q = np.zeros((self.n, self.n))  # process noise, blocks rewritten each step
+        self._twist_diag = np.diag_indices(nv)
+        self._eye = np.eye(self.n)
         self._h = np.zeros((nv, self.n))  # measurement matrix [I 0 C]
         self._h[:, :nv] = np.eye(nv)
         self._checks = 0
@@ -199,7 +202,7 @@ class EkfCore:
         u, self._lag, k, h, decay = self.actuators.advance(lag0, wrench, dt_s)
         if not self.initialised:
             return True
-        nv, np_, n = self.nv, self.np_, self.n
+        nv, np_ = self.nv, self.np_
         p = nv + np_
         eta = self.z[nv:p]
         lin = eta if eta_lin is None else eta_lin
@@ -208,7 +211,7 @@ class EkfCore:
         self._in[2][:] = lin
         self._in[3][0] = dt_s
         self._eval()
-        if not np.all(np.isfinite(self._out[0])) or not np.all(np.isfinite(self._out[3])):
+        if not (np.isfinite(self._out[0]).all() and np.isfinite(self._out[3]).all()):
             self.counters.refused_predictions += 1
             return False
         a = self._out[1].reshape(nv, nv, order="F")
@@ -220,17 +223,19 @@ class EkfCore:
         wvar = self.wrench_var + (self.noise.multiplicative_std * u) ** 2
         if self.actuators.period_s <= 0:
             wvar = np.zeros(nv)  # continuous actuators: no noise of their own
-        q = np.zeros((n, n))
-        q[:nv, :nv] = (b * wvar) @ b.T * k + np.diag(self.twist_density_var * dt_s)
+        q = self._q  # every non-zero block is written below
+        bw = b * wvar
+        q[:nv, :nv] = bw @ b.T * k
+        q[self._twist_diag] += self.twist_density_var * dt_s
         q[nv:p, nv:p] = self.walk_rate * dt_s
         self.z[:nv] = self._out[0] if eta_lin is None else self._out[0] + g @ (eta - lin)
         if self.arm is not None:
-            phi, s1, s2, terms = self.arm.blocks(k, h, decay)
+            phi, s1, s2, stacked = self.arm.blocks(k, h, decay)
             f[p:, p:] = phi
             self.z[p:] = phi @ self.z[p:] + s1 @ wrench + s2 @ (lag0 - wrench)
-            q[:nv, p:] = (b * wvar) @ s1.T
+            q[:nv, p:] = bw @ s1.T
             q[p:, :nv] = q[:nv, p:].T
-            q[p:, p:] = np.einsum("kij,j,klj->il", terms, wvar, terms)
+            q[p:, p:] = self.arm.noise_covariance(stacked, wvar)
         self.P = f @ self.P @ f.T + q
         self.counters.predictions += 1
         return True
@@ -242,7 +247,7 @@ class EkfCore:
             self._resynchronise(y, count=False)
             self.initialised = True
             return self._report("initialised", np.zeros(nv), 0.0)
-        if not np.all(np.isfinite(self.P)):
+        if not np.isfinite(self.P).all():
             self._repair()
         h = self._h
         innov = y - h @ self.z
@@ -264,17 +269,17 @@ class EkfCore:
         self._rejections = 0
         gain = ph @ s_inv
         z_new = self.z + gain @ innov
-        if not np.all(np.isfinite(z_new)):
+        if not np.isfinite(z_new).all():
             self.counters.rejected_outliers += 1
             return self._report("rejected", innov, nis)
         offset = z_new[self._eta] - self._prior_eta
-        if np.any(np.abs(offset) > ETA_BOUND):
+        if np.abs(offset).max() > ETA_BOUND:
             # projected onto the bound, the covariance updated all the same: refusing
             # the update would keep a wide covariance, and every later gain, as it is
             z_new[self._eta] = self._prior_eta + np.clip(offset, -ETA_BOUND, ETA_BOUND)
             self.counters.bounded_updates += 1
         self.z = z_new
-        ikh = np.eye(self.n) - gain @ h
+        ikh = self._eye - gain @ h
         self.P = ikh @ self.P @ ikh.T + (gain * self.meas_var) @ gain.T  # Joseph form
         self._symmetrise_and_check()
         self.counters.updates += 1
@@ -335,8 +340,8 @@ class EkfCore:
         """Symmetrise; check the diagonal every update and a full Cholesky every few."""
         self.P = 0.5 * (self.P + self.P.T)
         self._checks += 1
-        diag = np.diag(self.P)
-        if not (np.all(np.isfinite(diag)) and np.all(diag > 0)):
+        diag = self.P.diagonal()
+        if not (np.isfinite(diag).all() and (diag > 0).all()):
             self._repair()
             return
         if self._checks % FULL_CHECK_EVERY == 0:

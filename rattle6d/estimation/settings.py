@@ -75,6 +75,9 @@ class EkfSettings(Settings):
             guess's (either way) with a std below the mass itself; otherwise they
             keep the last plausible estimate (counted as ``implausible_estimates``);
             none: any finite estimate.
+        compile: Generate C for the twist step and its Jacobians and compile it
+            with gcc (cached, the same bits as CasADi's virtual machine, which is
+            used without a compiler).
     """
 
     parameters: tuple[str, ...] | None = setting(None, choices=NAMES_6DOF, nullable=True)
@@ -91,6 +94,7 @@ class EkfSettings(Settings):
     consistency_false_alarm: float = setting(1e-6, gt=0.0, lt=0.5)
     reinflation_growth: float = setting(10.0, ge=1.0, le=1e6)
     plausible_mass_factor: float | None = setting(10.0, gt=1.0, nullable=True)
+    compile: bool = setting(True)
 
     def check(self) -> None:
         """Distinct parameters; positive guesses of mass and principal moments."""

@@ -18,16 +18,22 @@ in closed form about the CoM, which is ~10x cheaper than a symbolic 6x6 solve
     A = \partial\phi/\partial\nu,\ B = \partial\phi/\partial u,\ G = \partial\phi/\partial\eta.
 
 Everything is one CasADi Function built once; ``eta`` and ``dt`` are inputs.
+The filter runs the Jacobians compiled (:mod:`rattle6d.codegen`), which
+does not depend on the prior, so one library serves every payload.
 """
 
 from __future__ import annotations
 
+import warnings
+
 import casadi as ca
 import numpy as np
 
+from rattle6d.codegen import compile_functions
 from rattle6d.dynamics.integrators import rk4
 from rattle6d.dynamics.twist import twist_rate_expr
 from rattle6d.estimation.coordinates import ParameterCoordinates
+from rattle6d.solver_store import compiler_available
 
 
 class TwistModel:
@@ -35,15 +41,18 @@ class TwistModel:
 
     Args:
         coordinates: The filter's parameter coordinates (mode and estimated subset).
+        compile: Compile ``jacobians_fn`` (cached on disk); without a compiler, or
+            if the build fails, it stays a virtual-machine Function.
 
     Attributes:
         nv: Twist size (6 or 3); ``nu``: wrench size; ``np_``: number of coordinates.
         rate_fn: ``(v, u, eta) -> v_dot``.
         step_fn: ``(v, u, eta, dt) -> v_next`` (RK4).
         jacobians_fn: ``(v, u, eta, dt) -> (v_next, A, B, G)``.
+        compiled: Whether ``jacobians_fn`` runs compiled.
     """
 
-    def __init__(self, coordinates: ParameterCoordinates):
+    def __init__(self, coordinates: ParameterCoordinates, compile: bool = False):
         mode = coordinates.mode
         self.coordinates = coordinates
         self.mode = mode
@@ -73,6 +82,15 @@ class TwistModel:
             ["v_next", "A", "B", "G"],
             {"cse": True},
         )
+        self.compiled = False
+        if compile and compiler_available():
+            names = "_".join(coordinates.names)
+            try:
+                lib = compile_functions(f"twist_{mode.name}_{names}", [self.jacobians_fn])
+                self.jacobians_fn = lib["twist_step_jacobians"]
+                self.compiled = True
+            except (RuntimeError, OSError) as err:  # keep the VM Function
+                warnings.warn(f"{err}; using the CasADi VM", RuntimeWarning, stacklevel=2)
 
     def step(self, v: np.ndarray, u: np.ndarray, eta: np.ndarray, dt_s: float) -> np.ndarray:
         """Numeric twist step."""

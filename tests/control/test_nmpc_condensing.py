@@ -135,10 +135,10 @@ def test_vm_and_compiled_stage_functions_agree(dynamics, tracking_models):
     pairs = zip(
         compiled.stage(x0, u_guess[0], theta, DT), vm.stage(x0, u_guess[0], theta, DT), strict=True
     )
-    for a, b in pairs:
-        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-12, atol=1e-14)
+    for a, b in pairs:  # compiled without fused multiply-adds: the VM's bits
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
     for a, b in zip(compiled.residual(x0, x_ref[1]), vm.residual(x0, x_ref[1]), strict=True):
-        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-12, atol=1e-14)
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
 
 
 @pytest.mark.parametrize("mode", ["iss", "granite"])

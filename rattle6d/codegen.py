@@ -18,8 +18,11 @@ import casadi as ca
 
 from rattle6d.solver_store import cache_root, compile_library
 
-#: Flags: no -ffast-math, so NaN and inf propagate and are caught by the caller.
-CFLAGS = ("-O2", "-march=native", "-fPIC", "-shared")
+#: Flags: no -ffast-math, so NaN and inf propagate and are caught by the caller, and
+#: no fused multiply-adds (``-ffp-contract=off``), so the compiled Functions compute
+#: the same bits as CasADi's virtual machine: a run does not depend on whether the
+#: machine has a compiler, nor on its instruction set.
+CFLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
 
 
 def cache_dir() -> Path:
