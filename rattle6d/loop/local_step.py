@@ -126,12 +126,18 @@ class LocalStep:
         estimate: Estimate,
         fail: bool = False,
     ) -> LocalResult:
-        """Local plan from ``x_now`` towards the global waypoint one horizon ahead."""
+        """Local plan from ``x_now`` towards the global waypoint one horizon ahead.
+
+        The waypoint ends the global path ahead retimed from the robot's speed
+        (:meth:`segment_ahead`), so it is reachable within the flight mode's
+        acceleration however far the robot lags the plan's own clock; the same
+        segment is the fallback when the plan is refused.
+        """
         t0 = time.perf_counter()
         segment, prior_information, gamma = self.planner_inputs(t_s, x_now, gplan, estimate)
         if fail:
             ms = (time.perf_counter() - t0) * 1e3
-            return LocalResult(*self.fallback_segment(gplan, x_now), ms, True, "injected", gamma)
+            return LocalResult(*segment, ms, True, "injected", gamma)
         waypoint = segment[0][-1]
         plan = self.planner.plan(x_now, waypoint, estimate.named, prior_information, gamma)
         ms = (time.perf_counter() - t0) * 1e3
@@ -139,13 +145,11 @@ class LocalStep:
             # the planner's own fallbacks (shifted previous plan, braking, hold) would stall
             # the robot; the global path is collision checked, retimed to be flyable
             why = f"{plan.status.value}: global segment"
-            fallback = self.fallback_segment(gplan, x_now)
-            return LocalResult(*fallback, ms, True, why, gamma, plan.deadline_misses)
+            return LocalResult(*segment, ms, True, why, gamma, plan.deadline_misses)
         if not self._is_free(plan.states):
             self.rejected_unsafe += 1
             why = "unsafe plan: global segment"
-            fallback = self.fallback_segment(gplan, x_now)
-            return LocalResult(*fallback, ms, True, why, gamma, plan.deadline_misses)
+            return LocalResult(*segment, ms, True, why, gamma, plan.deadline_misses)
         status = plan.fallback_used.value if plan.fallback_used else plan.status.value
         return LocalResult(
             plan.states, plan.inputs, ms, not plan.success, status, plan.gamma, plan.deadline_misses
@@ -155,13 +159,14 @@ class LocalStep:
         """What the loop hands the local planner at ``t_s``.
 
         Returns:
-            ``((states, inputs) of the global segment ahead, prior information,
-            gamma)``; the waypoint is the segment's last state.
+            ``((states, inputs) of the global segment ahead, retimed from the robot's
+            speed, prior information, gamma)``; the waypoint is the segment's last state.
         """
         self._ensure_schedule(max(gplan.duration_s, 1e-6))
         gamma = self.gamma_at(t_s, estimate)
         self._advance_progress(gplan, x_now)
-        return self._global_segment(gplan), self._prior_information(estimate), gamma
+        segment = self.segment_ahead(gplan, x_now)
+        return segment, self._prior_information(estimate), gamma
 
     def _prior_information(self, estimate: Estimate) -> np.ndarray:
         """Estimator information over the planner's full named set (paper eq. (5) prior).
@@ -208,14 +213,7 @@ class LocalStep:
         d = np.linalg.norm(pts[ahead] - x_now[:n], axis=1)
         self._progress_s = max(self._progress_s, float(times[ahead][int(np.argmin(d))]))
 
-    def _global_segment(self, gplan: GlobalPlan) -> tuple[np.ndarray, np.ndarray]:
-        """The global plan from the progress time, in the full state layout."""
-        ts = self._progress_s + self.dt * np.arange(self.n + 1)
-        return self._segment(gplan, np.array([gplan.state_at(t) for t in ts]))
-
-    def fallback_segment(
-        self, gplan: GlobalPlan, x_now: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def segment_ahead(self, gplan: GlobalPlan, x_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The global path from the progress time, retimed from the robot's speed.
 
         The ramp adds at most half the global planner's acceleration bound
