@@ -37,6 +37,8 @@ class LocalResult:
         status: Solver status text.
         gamma: Information weight used.
         deadline_misses: Solves abandoned at the replan's wall-time budget.
+        ends_moving: The plan ends on its way (its waypoint is not the global plan's
+            end): the controller's reference coasts past its end.
     """
 
     states: np.ndarray
@@ -46,6 +48,7 @@ class LocalResult:
     status: str
     gamma: float
     deadline_misses: int = 0
+    ends_moving: bool = False
 
 
 class LocalStep:
@@ -135,24 +138,33 @@ class LocalStep:
         """
         t0 = time.perf_counter()
         segment, prior_information, gamma = self.planner_inputs(t_s, x_now, gplan, estimate)
+        waypoint = segment[0][-1]
+        n = self.mode.n_lin
+        moving = bool(np.linalg.norm(waypoint[:n] - gplan.state_at(gplan.duration_s)[:n]) > 1e-9)
         if fail:
             ms = (time.perf_counter() - t0) * 1e3
-            return LocalResult(*segment, ms, True, "injected", gamma)
-        waypoint = segment[0][-1]
+            return LocalResult(*segment, ms, True, "injected", gamma, 0, moving)
         plan = self.planner.plan(x_now, waypoint, estimate.named, prior_information, gamma)
         ms = (time.perf_counter() - t0) * 1e3
         if plan.fallback_used not in (None, Fallback.GAMMA_ZERO):
             # the planner's own fallbacks (shifted previous plan, braking, hold) would stall
             # the robot; the global path is collision checked, retimed to be flyable
             why = f"{plan.status.value}: global segment"
-            return LocalResult(*segment, ms, True, why, gamma, plan.deadline_misses)
+            return LocalResult(*segment, ms, True, why, gamma, plan.deadline_misses, moving)
         if not self._is_free(plan.states):
             self.rejected_unsafe += 1
             why = "unsafe plan: global segment"
-            return LocalResult(*segment, ms, True, why, gamma, plan.deadline_misses)
+            return LocalResult(*segment, ms, True, why, gamma, plan.deadline_misses, moving)
         status = plan.fallback_used.value if plan.fallback_used else plan.status.value
         return LocalResult(
-            plan.states, plan.inputs, ms, not plan.success, status, plan.gamma, plan.deadline_misses
+            plan.states,
+            plan.inputs,
+            ms,
+            not plan.success,
+            status,
+            plan.gamma,
+            plan.deadline_misses,
+            moving,
         )
 
     def planner_inputs(self, t_s: float, x_now: np.ndarray, gplan: GlobalPlan, estimate: Estimate):

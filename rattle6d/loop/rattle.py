@@ -83,6 +83,7 @@ class RattleLoop:
         self.gplan = None
         self.local: LocalStep | None = None
         self.plan_t0 = 0.0
+        self.plan_coast_s = 0.0  # how long the reference coasts past the plan's end
         self.plan_states = self.plan_inputs = None
         self.next_local = 0.0
         self.next_model_update = s.run.model_update_period_s
@@ -192,6 +193,7 @@ class RattleLoop:
                 (t, f"local plan abandoned at its deadline ({result.status})")
             )
         self.plan_t0, self.plan_states, self.plan_inputs = t, result.states, result.inputs
+        self.plan_coast_s = c.controller.n * c.controller.settings.dt_s * result.ends_moving
         self.trace.local_plans.append(self._positions3(result.states[:, : self.mode.n_lin]))
         self.trace.local_plan_t0_s.append(t)
         self.next_local = t + self.scenario.local_planner.replan_period_s
@@ -264,6 +266,7 @@ class RattleLoop:
                 t - self.plan_t0,
                 c.controller.n,
                 c.controller.settings.dt_s,
+                self.plan_coast_s,
             )
         theta = self.theta_used
         if self.inject is not None and self.inject("nmpc", t):

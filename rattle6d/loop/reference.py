@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from rattle6d.dynamics import FreeFlyerDynamics
+from rattle6d.dynamics.state import velocity_world
 
 
 def tracking_reference(
@@ -15,12 +16,17 @@ def tracking_reference(
     t_in_plan_s: float,
     n: int,
     ctrl_dt_s: float,
+    coast_s: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Reference ``(x_ref (n+1, nx), u_ref (n, nu))`` from now, at the controller's step.
 
     States are interpolated linearly between plan nodes (quaternion renormalised,
-    kept in one hemisphere); inputs are held over each plan stage; past the end
-    of the plan the last state is held at rest with zero input.
+    kept in one hemisphere); inputs are held over each plan stage. Past the end of
+    the plan the reference coasts for ``coast_s`` at the last state's velocity, at
+    its attitude and without rotation or input (free flight: no gravity, no drag),
+    then rests where the coast ends. A plan that ends on its way (the next one
+    takes over there) is then not braked in the controller's last horizon; one
+    ending at the goal takes ``coast_s = 0``: rest at its last state.
     """
     times = t_in_plan_s + ctrl_dt_s * np.arange(n + 1)
     pos = times / plan_dt_s
@@ -34,9 +40,14 @@ def tracking_reference(
         q /= np.linalg.norm(q, axis=1, keepdims=True)
     beyond = pos >= last
     if np.any(beyond):
-        rest = states[last].copy()
-        rest[dynamics.mode.twist] = 0.0
-        x_ref[beyond] = rest
+        mode = dynamics.mode
+        end = states[last]
+        tau = np.clip(times[beyond] - last * plan_dt_s, 0.0, coast_s)
+        ext = np.tile(end, (int(beyond.sum()), 1))
+        ext[:, mode.position] += tau[:, None] * velocity_world(mode, end)
+        ext[:, mode.angular_velocity] = 0.0
+        ext[tau >= coast_s, mode.velocity] = 0.0  # at rest once the coast is over
+        x_ref[beyond] = ext
     ku = np.floor(pos[:-1]).astype(int)
     u_ref = np.zeros((n, dynamics.nu))
     inside = ku < len(inputs)

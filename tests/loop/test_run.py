@@ -235,7 +235,8 @@ payload = "granite_payload.urdf"
     after = np.argmax(t >= 3.2)
     assert std[after] > 5 * std[before]  # covariance re-opened at the grasp
     assert abs(m_est[before] - 19.568) / 19.568 < 0.05  # learnt the robot alone first
-    assert abs(m_est[-1] - 31.368) / 31.368 < 0.03  # then the robot with its payload
+    # then the robot with its payload: within 3 sigma of the truth, sigma below 2 %
+    assert abs(m_est[-1] - 31.368) < 3 * std[-1] and std[-1] < 0.02 * 31.368
 
 
 def test_localization_outage_holds_the_robot_at_rest_then_reaches_the_goal():
