@@ -214,29 +214,32 @@ class EkfCore:
         if not (np.isfinite(self._out[0]).all() and np.isfinite(self._out[3]).all()):
             self.counters.refused_predictions += 1
             return False
-        a = self._out[1].reshape(nv, nv, order="F")
-        b = self._out[2].reshape(nv, nv, order="F") / k  # one actuator step's share
-        g = self._out[3].reshape(nv, np_, order="F")
-        f = self._f
-        f[:nv, :nv] = a
-        f[:nv, nv:p] = g
-        wvar = self.wrench_var + (self.noise.multiplicative_std * u) ** 2
-        if self.actuators.period_s <= 0:
-            wvar = np.zeros(nv)  # continuous actuators: no noise of their own
-        q = self._q  # every non-zero block is written below
-        bw = b * wvar
-        q[:nv, :nv] = bw @ b.T * k
-        q[self._twist_diag] += self.twist_density_var * dt_s
-        q[nv:p, nv:p] = self.walk_rate * dt_s
-        self.z[:nv] = self._out[0] if eta_lin is None else self._out[0] + g @ (eta - lin)
-        if self.arm is not None:
-            phi, s1, s2, stacked = self.arm.blocks(k, h, decay)
-            f[p:, p:] = phi
-            self.z[p:] = phi @ self.z[p:] + s1 @ wrench + s2 @ (lag0 - wrench)
-            q[:nv, p:] = bw @ s1.T
-            q[p:, :nv] = q[:nv, p:].T
-            q[p:, p:] = self.arm.noise_covariance(stacked, wvar)
-        self.P = f @ self.P @ f.T + q
+        # a diverging estimate can overflow the covariance: it is repaired (and
+        # counted) at the next update, so the overflow is not worth a warning
+        with np.errstate(over="ignore", invalid="ignore"):
+            a = self._out[1].reshape(nv, nv, order="F")
+            b = self._out[2].reshape(nv, nv, order="F") / k  # one actuator step's share
+            g = self._out[3].reshape(nv, np_, order="F")
+            f = self._f
+            f[:nv, :nv] = a
+            f[:nv, nv:p] = g
+            wvar = self.wrench_var + (self.noise.multiplicative_std * u) ** 2
+            if self.actuators.period_s <= 0:
+                wvar = np.zeros(nv)  # continuous actuators: no noise of their own
+            q = self._q  # every non-zero block is written below
+            bw = b * wvar
+            q[:nv, :nv] = bw @ b.T * k
+            q[self._twist_diag] += self.twist_density_var * dt_s
+            q[nv:p, nv:p] = self.walk_rate * dt_s
+            self.z[:nv] = self._out[0] if eta_lin is None else self._out[0] + g @ (eta - lin)
+            if self.arm is not None:
+                phi, s1, s2, stacked = self.arm.blocks(k, h, decay)
+                f[p:, p:] = phi
+                self.z[p:] = phi @ self.z[p:] + s1 @ wrench + s2 @ (lag0 - wrench)
+                q[:nv, p:] = bw @ s1.T
+                q[p:, :nv] = q[:nv, p:].T
+                q[p:, p:] = self.arm.noise_covariance(stacked, wvar)
+            self.P = f @ self.P @ f.T + q
         self.counters.predictions += 1
         return True
 
