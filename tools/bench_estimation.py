@@ -1,6 +1,6 @@
 """Benchmark of the parameter EKF: update timing, convergence, efficiency vs the CRLB.
 
-Usage: python tools/bench_estimation.py [--duration 60] [--out bench_estimation]
+Usage: python tools/bench_estimation.py [--duration 60] [--out tools/out/bench_estimation]
 Writes <out>.json and <out>.png (estimates with 1-sigma bands against the truth).
 """
 
@@ -182,7 +182,9 @@ def plot(results, path):
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--duration", type=float, default=60.0)
-    ap.add_argument("--out", default="bench_estimation")
+    ap.add_argument(
+        "--out", default=str(Path(__file__).resolve().parent / "out" / "bench_estimation")
+    )
     args = ap.parse_args()
     with threadpool_limits(1):
         out = {"timing": {}, "convergence": []}
@@ -208,6 +210,7 @@ def main():
                 f"{r['efficiency_trP_over_trCRLB']:.3f}, tr(P)/tr(posterior CRLB) "
                 f"{r['efficiency_trP_over_trPCRLB']:.3f}, counters {r['counters']}"
             )
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(f"{args.out}.json").write_text(json.dumps(out, indent=1))
     plot(out["convergence"], f"{args.out}.png")
     print(f"wrote {args.out}.json and {args.out}.png")
