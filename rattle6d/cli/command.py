@@ -50,12 +50,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         from rattle6d.cli.interrupt import Interrupts
         from rattle6d.exceptions import Rattle6dError
 
+        interrupts = Interrupts()
         try:
-            with Interrupts():  # a Ctrl-C a solver swallows still ends the command
+            with interrupts:  # a Ctrl-C a solver swallows still ends the command
                 return int(args.func(args))
         except Rattle6dError as err:
             print(f"rattle6d {command}: error: {err}", file=sys.stderr)
             return 2
+        except Exception:
+            if interrupts.pending:  # a library caught the Ctrl-C and failed on it
+                raise KeyboardInterrupt from None
+            raise
     except KeyboardInterrupt:
         print(f"rattle6d {command}: interrupted", file=sys.stderr)
         return 130

@@ -6,13 +6,18 @@ exit code 130, even during the first imports; once a command has ended, a late
 SIGINT cannot turn its exit code into death by signal.
 """
 
+import os
 import signal
 import sys
 
 
 def _stop(signum, frame):
+    # Nothing is written yet, and an exception raised here could land inside a
+    # third-party import that catches BaseException (trimesh does, then fails
+    # on its own wrapper): leave at once.
     sys.stderr.write("rattle6d: interrupted\n")
-    raise SystemExit(130)
+    sys.stderr.flush()
+    os._exit(130)
 
 
 def run() -> None:

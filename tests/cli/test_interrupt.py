@@ -86,3 +86,24 @@ def test_exit_code_survives_cpythons_record_of_a_caught_interrupt(tmp_path):
         [sys.executable, "-m", "interrupt_probe"], cwd=tmp_path, capture_output=True, text=True
     )
     assert proc.returncode == 130, (proc.returncode, proc.stderr)
+
+
+def test_a_library_that_catches_the_interrupt_and_fails_on_it_still_exits_130(monkeypatch):
+    """As trimesh's import does: it catches the KeyboardInterrupt and raises a TypeError."""
+    import argparse
+    import os
+
+    from rattle6d.cli import command
+
+    def swallowing(_args):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1.0)  # the handler raises here
+        except BaseException as err:  # what the library does
+            raise TypeError("unsupported operand type(s) for |") from err
+        return 0
+
+    parser = argparse.ArgumentParser()
+    parser.set_defaults(func=swallowing, command="run")
+    monkeypatch.setattr(command, "build_parser", lambda: parser)
+    assert command.main([]) == 130
