@@ -248,10 +248,10 @@ class NlpSet:
     @staticmethod
     def _variable_bounds(nlp: BuiltNlp, problem: LocalProblem) -> tuple[np.ndarray, np.ndarray]:
         """The NLP's variable bounds with the replan's input bound on every input."""
-        ubx = nlp.ubx.copy()
-        ubx[np.concatenate(nlp.u_index)] = np.tile(problem.u_max, len(nlp.u_index))
-        lbx = nlp.lbx.copy()
-        lbx[np.concatenate(nlp.u_index)] = -ubx[np.concatenate(nlp.u_index)]
+        inputs = np.concatenate(nlp.u_index)
+        bound = np.tile(problem.u_max, len(nlp.u_index))
+        lbx, ubx = nlp.lbx.copy(), nlp.ubx.copy()
+        lbx[inputs], ubx[inputs] = -bound, bound
         return lbx, ubx
 
     def _parameters(self, problem: LocalProblem, gamma: float, proj) -> np.ndarray:
