@@ -12,11 +12,12 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+import warnings
 from pathlib import Path
 
 import casadi as ca
 
-from rattle6d.solver_store import cache_root, compile_library
+from rattle6d.solver_store import cache_root, compile_library, compiler_available
 
 #: Flags: no -ffast-math, so NaN and inf propagate and are caught by the caller, and
 #: no fused multiply-adds (``-ffp-contract=off``), so the compiled Functions compute
@@ -59,3 +60,21 @@ def compile_functions(name: str, functions: list[ca.Function]) -> dict[str, ca.F
     if not library.exists():
         compile_library(source, library, CFLAGS)  # atomic: never half a file
     return {f.name(): ca.external(f.name(), str(library)) for f in functions}
+
+
+def compiled_or_vm(name: str, functions: list[ca.Function]) -> tuple[list[ca.Function], bool]:
+    """``functions`` compiled (:func:`compile_functions`) when gcc is there, else as given.
+
+    A failed build warns once and keeps the virtual-machine Functions (same bits).
+
+    Returns:
+        ``(functions in the given order, whether they are compiled)``.
+    """
+    if not compiler_available():
+        return list(functions), False
+    try:
+        lib = compile_functions(name, functions)
+    except (RuntimeError, OSError) as err:
+        warnings.warn(f"{err}; using the CasADi VM", RuntimeWarning, stacklevel=3)
+        return list(functions), False
+    return [lib[f.name()] for f in functions], True

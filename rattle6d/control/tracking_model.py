@@ -18,14 +18,11 @@ the QP into residual changes (Gauss-Newton).
 
 from __future__ import annotations
 
-import warnings
-
 import casadi as ca
 
-from rattle6d.codegen import compile_functions
+from rattle6d.codegen import compiled_or_vm
 from rattle6d.dynamics.free_flyer import FreeFlyerDynamics, quaternion_multiply
 from rattle6d.model.mode import ModeSpec, mode_spec
-from rattle6d.solver_store import compiler_available
 
 
 def tracking_residual_expr(mode: ModeSpec | str, x, x_ref):
@@ -80,14 +77,8 @@ class TrackingModel:
         )
         self.residual_sx = ca.Function("residual_sx", [x, x_ref], [r])
         self.compiled = False
-        if compile and compiler_available():
-            try:
-                lib = compile_functions(
-                    f"tracking_{self.mode.name}_{dynamics.parametrisation}", [stage, residual]
-                )
-                stage, residual = lib["rattle6d_stage"], lib["rattle6d_residual"]
-                self.compiled = True
-            except (RuntimeError, OSError) as err:  # keep the VM Functions
-                warnings.warn(f"{err}; using the CasADi VM", RuntimeWarning, stacklevel=2)
+        if compile:
+            name = f"tracking_{self.mode.name}_{dynamics.parametrisation}"
+            (stage, residual), self.compiled = compiled_or_vm(name, [stage, residual])
         self.stage = stage
         self.residual = residual

@@ -24,16 +24,13 @@ does not depend on the prior, so one library serves every payload.
 
 from __future__ import annotations
 
-import warnings
-
 import casadi as ca
 import numpy as np
 
-from rattle6d.codegen import compile_functions
+from rattle6d.codegen import compiled_or_vm
 from rattle6d.dynamics.integrators import rk4
 from rattle6d.dynamics.twist import twist_rate_expr
 from rattle6d.estimation.coordinates import ParameterCoordinates
-from rattle6d.solver_store import compiler_available
 
 
 class TwistModel:
@@ -83,14 +80,9 @@ class TwistModel:
             {"cse": True},
         )
         self.compiled = False
-        if compile and compiler_available():
-            names = "_".join(coordinates.names)
-            try:
-                lib = compile_functions(f"twist_{mode.name}_{names}", [self.jacobians_fn])
-                self.jacobians_fn = lib["twist_step_jacobians"]
-                self.compiled = True
-            except (RuntimeError, OSError) as err:  # keep the VM Function
-                warnings.warn(f"{err}; using the CasADi VM", RuntimeWarning, stacklevel=2)
+        if compile:
+            name = f"twist_{mode.name}_{'_'.join(coordinates.names)}"
+            (self.jacobians_fn,), self.compiled = compiled_or_vm(name, [self.jacobians_fn])
 
     def step(self, v: np.ndarray, u: np.ndarray, eta: np.ndarray, dt_s: float) -> np.ndarray:
         """Numeric twist step."""
