@@ -12,8 +12,10 @@ along the plan and ramps linearly to 1:
     v_{ref}(t) = r(t)\, v(s(t)),
 
 so the reference acceleration ``r' v + r^2 a`` exceeds the plan's own by at most
-``beta |v|``; ``beta = a_ramp / v_max`` makes that at most ``a_ramp``. The positions
-are the plan's: the path stays the collision-checked one.
+``beta |v|``. With ``beta = a_ramp / v_top``, ``v_top`` the plan's top speed over
+the segment (at most ``v_max``), that is at most ``a_ramp``, and a robot lagging a
+slow plan catches up in ``v_top / a_ramp`` rather than ``v_max / a_ramp``. The
+positions are the plan's: the path stays the collision-checked one.
 """
 
 from __future__ import annotations
@@ -51,19 +53,23 @@ def retimed_segment(
         steps: Number of intervals.
         dt_s: Interval [s].
         ramp_accel_mps2: Bound on the acceleration the ramp adds [m/s^2].
-        max_speed_mps: Speed bound of the plan [m/s].
+        max_speed_mps: Speed bound of the plan [m/s]; the ramp uses the plan's own
+            top speed over the segment when that is lower.
 
     Returns:
         The states at ``0, dt, ..., steps dt`` from now.
     """
     r0 = progress_rate_start(gplan, t0_s, np.asarray(velocity_world_mps, dtype=float))
-    beta = ramp_accel_mps2 / max_speed_mps
+    n = len(velocity_world_mps)
     t = dt_s * np.arange(steps + 1)
+    # The progress never runs ahead of the clock, so these plan times cover the segment.
+    v_ahead = np.array([gplan.state_at(t0_s + s)[n:] for s in t])
+    top_mps = max(float(np.max(np.linalg.norm(v_ahead, axis=1))), 1e-3)
+    beta = ramp_accel_mps2 / min(max_speed_mps, top_mps)
     t_full = (1.0 - r0) / beta  # when the rate reaches 1
     ramp = np.minimum(t, t_full)
     progress = r0 * ramp + 0.5 * beta * ramp**2 + np.maximum(t - t_full, 0.0)
     rate = np.minimum(1.0, r0 + beta * t)
-    n = len(velocity_world_mps)
     pv = np.array([gplan.state_at(t0_s + s) for s in progress])
     pv[:, n:] *= rate[:, None]
     return pv

@@ -38,7 +38,7 @@ def lagging():
 
 
 def test_the_waypoint_of_a_robot_at_rest_is_within_the_flight_modes_reach(lagging):
-    scenario, c, gplan, step, x_now, t_k, speed_k = lagging
+    scenario, c, gplan, step, x_now, _, speed_k = lagging
     n = scenario.mode.n_lin
     (states, _), prior, _ = step.planner_inputs(0.0, x_now, gplan, c.estimator.estimate())
     horizon_s = step.n * step.dt
@@ -52,9 +52,10 @@ def test_the_waypoint_of_a_robot_at_rest_is_within_the_flight_modes_reach(laggin
     assert a_ramp * horizon_s < speed_k  # the ramp does not reach the plan's speed
     travelled = np.sum(np.linalg.norm(np.diff(states[:, :n], axis=0), axis=1))
     assert travelled <= 0.5 * a_ramp * horizon_s**2 * 1.01
-    # while the plan's own clock would have asked for the distance at its top speed
-    own_clock = gplan.state_at(t_k + horizon_s)[:n]
-    assert np.linalg.norm(own_clock - x_now[:n]) > 1.5 * np.linalg.norm(waypoint[:n] - x_now[:n])
+    # ... and not needlessly short of it: the ramp is scaled by the plan's own top
+    # speed (about a third of the 0.2 m/s bound, which would give a third of this)
+    assert speed_k < 0.4 * c.global_planner.bounds.max_speed_mps
+    assert travelled >= 0.7 * 0.5 * a_ramp * horizon_s**2
     # and the local planner reaches it within the flight mode's acceleration
     est = c.estimator.estimate()
     plan = step.planner.plan(x_now, waypoint, est.named, prior, 0.0)

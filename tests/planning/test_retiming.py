@@ -53,21 +53,41 @@ def test_from_rest_the_reference_starts_at_rest_on_the_plans_path():
     nearest = np.array([np.argmin(np.linalg.norm(path - q, axis=1)) for q in p])
     assert np.all(np.diff(nearest) >= 0)
     assert np.max(np.min(np.linalg.norm(path[None] - p[:, None], axis=2), axis=1)) < 1e-4
-    # The velocity is that of the positions (central differences) ...
-    np.testing.assert_allclose(v[1:-1], (p[2:] - p[:-2]) / (2 * DT), atol=1e-5)
+    # The velocity is that of the positions (central differences), except where the
+    # acceleration jumps (the ramp's end at 20 s, the plan's braking at 30 s of plan
+    # time): there a central difference is off by up to half a step of that jump.
+    error = np.linalg.norm(v[1:-1] - (p[2:] - p[:-2]) / (2 * DT), axis=1)
+    assert np.count_nonzero(error > 1e-5) <= 2
+    assert error.max() <= 0.5 * DT * (ACCEL + RAMP)
     # ... and the acceleration exceeds the plan's own (<= ACCEL) by at most the ramp's.
     accel = np.linalg.norm(np.diff(v, axis=0) / DT, axis=1)
     assert accel.max() <= ACCEL + RAMP + 1e-9
-    assert accel[:10].max() == pytest.approx(RAMP * 0.1 / V_MAX, rel=1e-6)  # the ramp alone
-    assert np.linalg.norm(v[-1]) < 0.1  # still ramping at 30 s: slower than the plan
+    assert accel[:10].max() == pytest.approx(RAMP, rel=1e-6)  # the ramp alone, at 0.1 m/s
+    assert np.linalg.norm(v[150]) < 0.1 - 1e-3  # still ramping at 15 s: slower than the plan
+
+
+def test_a_slow_plan_is_caught_up_at_its_own_speed():
+    """The ramp is scaled by the plan's top speed (0.1 m/s), not the bound (0.2 m/s).
+
+    From rest the rate reaches 1 after 0.1 / RAMP = 20 s (10 s of plan time in):
+    from then on the segment is the plan on its own clock. Scaled by the bound it
+    would still lag at 30 s.
+    """
+    plan = _line_plan()
+    pv = retimed_segment(plan, 12.0, np.zeros(3), 300, DT, RAMP, V_MAX)
+    for k in range(200, 301, 10):
+        np.testing.assert_allclose(pv[k], plan.state_at(12.0 + 10.0 + (DT * k - 20.0)), atol=1e-12)
+    # The acceleration bound holds with the plan's own top speed (finite differences).
+    accel = np.linalg.norm(np.diff(pv[:, 3:], axis=0) / DT, axis=1)
+    assert accel.max() <= ACCEL + RAMP + 1e-9
 
 
 def test_after_the_ramp_the_plan_runs_at_its_own_clock():
-    """Ramp 0.02 m/s^2 over V_MAX: the rate reaches 1 after 10 s, 5 s of plan time in."""
+    """Ramp 0.02 m/s^2 over the top speed 0.1 m/s: the rate reaches 1 after 5 s, 2.5 s in."""
     plan = _line_plan()
     pv = retimed_segment(plan, 12.0, np.zeros(3), 200, DT, 0.02, V_MAX)
-    for k in range(100, 201, 10):
-        np.testing.assert_allclose(pv[k], plan.state_at(12.0 + 5.0 + (DT * k - 10.0)), atol=1e-12)
+    for k in range(50, 201, 10):
+        np.testing.assert_allclose(pv[k], plan.state_at(12.0 + 2.5 + (DT * k - 5.0)), atol=1e-12)
 
 
 @pytest.mark.parametrize(
