@@ -67,6 +67,7 @@ class EkfCore:
         self._eta = slice(self.nv, self.nv + self.np_)
         self.names = self.coordinates.names
         prior_std, walk = resolved_std(s, prior, self.names)
+        self.prior_std = prior_std  # named units, in the order of ``names``
         self._prior_mass_std = (
             float(prior_std[self.names.index("m")]) if "m" in self.names else None
         )

@@ -20,8 +20,10 @@ from scipy.spatial.transform import Rotation
 
 from rattle6d.dynamics import FreeFlyerDynamics
 from rattle6d.dynamics.state import rotation_from_quat_xyzw
+from rattle6d.exceptions import ScenarioError
 from rattle6d.model.limits import Limits
 from rattle6d.model.mode import ModeSpec
+from rattle6d.planning.local_plan_check import local_plan_is_free
 from rattle6d.settings import Settings, setting
 
 #: Frequency multipliers of the axes over the base frequency (linear, then angular).
@@ -175,3 +177,25 @@ class ExcitationReference:
             wrench = dynamics.inverse_dynamics(self.twist_body(t), accel, theta)
             inputs[i] = np.asarray(wrench, dtype=float).ravel()
         return inputs
+
+
+def excitation_plan(scenario, dynamics: FreeFlyerDynamics, gplanner, x0: np.ndarray, theta):
+    """The scenario's manoeuvre from ``x0`` as a plan, checked against the world.
+
+    Returns:
+        ``(states, inputs, duration_s)`` at the local planner's step.
+
+    Raises:
+        ScenarioError: The manoeuvre leaves free space.
+    """
+    s = scenario
+    ref = ExcitationReference(s.run.excitation, s.mode, s.limits, x0, theta)
+    bound = s.limits.wrench_bound(s.mode)
+    states, inputs = ref.plan(dynamics, theta, s.local_planner.dt_s, bound)
+    if not local_plan_is_free(gplanner, states):
+        raise ScenarioError(
+            "run.excitation: the manoeuvre around the start leaves free space "
+            f"(peak offsets {np.round(ref.amplitude, 3).tolist()} m / rad); "
+            "lower max_offset_m or max_angle_rad"
+        )
+    return states, inputs, ref.duration_s

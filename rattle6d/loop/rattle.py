@@ -25,15 +25,14 @@ import numpy as np
 from rattle6d.control.result import ControlStatus
 from rattle6d.dynamics.state import position3, rotation_world_body, velocity_world
 from rattle6d.estimation.ekf import Estimate
-from rattle6d.exceptions import ScenarioError
 from rattle6d.loop.components import Components, build_components, build_local_planner
 from rattle6d.loop.consistency import crlb_efficiency, final_nees
-from rattle6d.loop.excitation import ExcitationReference
+from rattle6d.loop.excitation import excitation_plan
 from rattle6d.loop.local_step import LocalStep
 from rattle6d.loop.model_guard import ModelGuard
-from rattle6d.loop.reference import tracking_reference
+from rattle6d.loop.model_handoff import ModelHandoff
+from rattle6d.loop.reference import stopping_state, tracking_reference
 from rattle6d.loop.trace import LoopCounters, LoopOutcome, LoopTrace
-from rattle6d.planning.local_plan_check import local_plan_is_free
 from rattle6d.scenario.scenario import Scenario
 
 Progress = Callable[[float, float, str, Estimate], None]
@@ -86,7 +85,8 @@ class RattleLoop:
         self.plan_coast_s = 0.0  # how long the reference coasts past the plan's end
         self.plan_states = self.plan_inputs = None
         self.next_local = 0.0
-        self.next_model_update = s.run.model_update_period_s
+        self.handoff = ModelHandoff.of_run(s, c.estimator, self.est_index)
+        self.replan_for_mass = False  # the global plan's mass proved wrong
         self.obstacle_events = list(s.run.obstacle_events)
 
     # ---- the run ---------------------------------------------------------------------------
@@ -118,10 +118,10 @@ class RattleLoop:
         clearance_every = max(1, round(s.run.clearance_check_period_s / ctrl_dt))
         while c.simulator.time_s < s.run.time_limit_s - 1e-9:
             t = c.simulator.time_s
+            why = self.handoff.due(t)
+            if why is not None:
+                self._hand_over(t, why)
             self._world_changes(t)
-            if t >= self.next_model_update - 1e-9:
-                self.theta_used = self.guard(c.estimator.estimate()).named.copy()
-                self.next_model_update += s.run.model_update_period_s
             self._check_staleness(t)
             if t >= self.next_local - 1e-9 and self.hold_ref is None:
                 self._local_plan(t)
@@ -144,8 +144,23 @@ class RattleLoop:
         return self._outcome(status, t_goal, wall0, setup_s)
 
     # ---- phases -------------------------------------------------------------------------------
+    def _hand_over(self, t: float, why: str) -> None:
+        """The estimate to the planners and the controller (:mod:`.model_handoff`)."""
+        est = self.c.estimator.estimate()
+        if why == "check":  # early only if the data reject the model's mass
+            if not (self.guard.admits(est) and self.handoff.rejects(est, self.theta_used[0])):
+                return
+            self.counters.early_model_updates += 1
+            what = f"{self.theta_used[0]:.4g} kg, estimate {est.named[0]:.4g} kg"
+            self.counters.events.append((t, f"model handed over early: mass rejected ({what})"))
+            self.next_local = t  # and a local plan with it
+        est = self.guard(est)
+        self.theta_used = est.named.copy()
+        # a global plan made for another body is replanned (next, in _world_changes)
+        self.replan_for_mass = self.handoff.rejects(est, self.gplan.mass_kg)
+
     def _world_changes(self, t: float) -> None:
-        """A scripted obstacle or the robot off the plan: global replan with the estimate."""
+        """Global replan (with the estimate): new obstacle, robot off the plan, wrong mass."""
         c, s, n = self.c, self.scenario, self.mode.n_lin
         new_obstacles = []
         while self.obstacle_events and self.obstacle_events[0].time_s <= t + 1e-9:
@@ -154,8 +169,9 @@ class RattleLoop:
             t >= self.next_local - 1e-9
             and self.local.deviation_m(self.gplan, c.simulator.state) > s.run.replan_deviation_m
         )
-        if not (new_obstacles or deviated):
+        if not (new_obstacles or deviated or self.replan_for_mass):
             return
+        self.replan_for_mass = False
         self.gplanner = self.gplanner.with_changes(
             extra_obstacles=tuple(new_obstacles),
             mass_kg=float(self.guard(c.estimator.estimate()).parameters.mass_kg),
@@ -208,20 +224,14 @@ class RattleLoop:
     def _excite_first(self, x0: np.ndarray) -> None:
         """The identification manoeuvre as the first plan; the transfer starts at its end."""
         c, s = self.c, self.scenario
-        ref = ExcitationReference(s.run.excitation, self.mode, s.limits, x0, self.theta_used)
-        bound = s.limits.wrench_bound(self.mode)
-        states, inputs = ref.plan(c.dynamics, self.theta_used, s.local_planner.dt_s, bound)
-        if not local_plan_is_free(self.gplanner, states):
-            raise ScenarioError(
-                "run.excitation: the manoeuvre around the start leaves free space "
-                f"(peak offsets {np.round(ref.amplitude, 3).tolist()} m / rad); "
-                "lower max_offset_m or max_angle_rad"
-            )
+        states, inputs, duration_s = excitation_plan(
+            s, c.dynamics, self.gplanner, x0, self.theta_used
+        )
         self.plan_t0, self.plan_states, self.plan_inputs = 0.0, states, inputs
         self.trace.local_plans.append(self._positions3(states[:, : self.mode.n_lin]))
         self.trace.local_plan_t0_s.append(0.0)
-        self.next_local = ref.duration_s
-        self.planned_end_s += ref.duration_s
+        self.next_local = duration_s
+        self.planned_end_s += duration_s
 
     def _check_staleness(self, t: float) -> None:
         """Enter the hold when localization is stale, leave it when it is back."""
@@ -232,25 +242,14 @@ class RattleLoop:
             if self.hold_ref is None:
                 counters.sensor_outages += 1
                 counters.events.append((t, "hold: localization stale"))
-                self.hold_ref = self._stopping_state(self.x_est)
+                self.hold_ref = stopping_state(
+                    self.mode, self.x_est, self.theta_used[0], self.scenario.limits
+                )
             counters.hold_s += c.controller.settings.period_s
         elif self.hold_ref is not None:
             counters.events.append((t, "resume: localization back"))
             self.hold_ref = None
             self.next_local = t  # a fresh local plan from the measured state
-
-    def _stopping_state(self, x: np.ndarray) -> np.ndarray:
-        """Rest state where braking at 80 % of the force authority from ``x`` ends."""
-        mode = self.mode
-        v_world = velocity_world(mode, x)
-        speed = float(np.linalg.norm(v_world))
-        mass = float(self.theta_used[0])
-        accel = 0.8 * min(self.scenario.limits.force_body_N[: mode.n_lin]) / mass
-        rest = np.array(x, dtype=float)
-        if speed > 0:
-            rest[mode.position] += v_world * speed / (2 * accel)
-        rest[mode.twist] = 0.0
-        return rest
 
     def _control(self, t: float, ctrl_dt: float) -> np.ndarray:
         c = self.c

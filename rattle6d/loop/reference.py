@@ -6,6 +6,8 @@ import numpy as np
 
 from rattle6d.dynamics import FreeFlyerDynamics
 from rattle6d.dynamics.state import velocity_world
+from rattle6d.model.limits import Limits
+from rattle6d.model.mode import ModeSpec
 
 
 def tracking_reference(
@@ -53,3 +55,15 @@ def tracking_reference(
     inside = ku < len(inputs)
     u_ref[inside] = inputs[ku[inside]]
     return x_ref, u_ref
+
+
+def stopping_state(mode: ModeSpec, x: np.ndarray, mass_kg: float, limits: Limits) -> np.ndarray:
+    """Rest state where braking at 80 % of the force authority from ``x`` ends (the hold)."""
+    v_world = velocity_world(mode, x)
+    speed = float(np.linalg.norm(v_world))
+    accel = 0.8 * min(limits.force_body_N[: mode.n_lin]) / float(mass_kg)
+    rest = np.array(x, dtype=float)
+    if speed > 0:
+        rest[mode.position] += v_world * speed / (2 * accel)
+    rest[mode.twist] = 0.0
+    return rest

@@ -166,6 +166,7 @@ def summarise(outcome: LoopOutcome, scenario: Scenario, seed: int, nominal: bool
             "rejected_measurements": c.rejected_measurements,
             "skipped_measurements": c.skipped_measurements,
             "payload_changes": c.payload_changes,
+            "early_model_updates": c.early_model_updates,
             "implausible_estimates": c.implausible_estimates,
         },
         "localization": {

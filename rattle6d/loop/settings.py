@@ -33,7 +33,12 @@ class RunSettings(Settings):
     Attributes:
         time_limit_s: Simulated time budget [s]; the run stops there (status timeout).
         model_update_period_s: Period of the estimate hand-off to the local planner
-            and the controller [s] (paper: 16 s).
+            and the controller [s] (paper: 16 s). Every second in between, it is
+            handed over early (with a local replan) if the data reject the model's
+            mass: the estimate is more than 3 prior std from it and better
+            determined than the prior; at any hand-off, a mass the data reject
+            that way for the global plan replans it
+            (:mod:`rattle6d.loop.model_handoff`).
         replan_deviation_m: Distance from the rest of the global plan beyond which it
             counts as invalid and is replanned [m].
         goal_speed_tolerance_mps: Largest speed at which the goal counts as reached

@@ -48,6 +48,7 @@ class LoopCounters:
     rejected_measurements: int = 0
     skipped_measurements: int = 0
     payload_changes: int = 0
+    early_model_updates: int = 0
     implausible_estimates: int = 0
     sensor_outages: int = 0
     hold_s: float = 0.0

@@ -11,6 +11,7 @@ as degrees of freedom and its mean over the seeds must lie in the 95 % band.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from scipy.stats import chi2
 
 from rattle6d.estimation.ekf import ParameterEkf
@@ -72,24 +73,40 @@ def test_iss_cargo_nees_in_its_band_and_under_one_percent_gated():
     assert rigid.mean() > 2 * hi, rigid
 
 
-def closed_loop_mass_z(overrides):
-    """The loop on granite_payload with a mass guess five times too high: |z| of m."""
+def closed_loop_mass_z(overrides, seed=0):
+    """The loop on granite_payload with a mass guess five times too high: |z| of m.
+
+    Returns:
+        The outcome and |z| of the mass at every control step.
+    """
     sc = load_scenario("granite_payload", ["estimator.initial_guess.m=156.84", *overrides])
-    out = run_loop(sc, seed=0)
-    m, std = out.estimate.as_dict()["m"]
-    return out, abs(m - out.truth.parameters.mass_kg) / std
+    out = run_loop(sc, seed=seed)
+    tr = out.trace
+    m, std = np.array(tr.theta_est)[:, 0], np.array(tr.theta_std)[:, 0]
+    return out, np.abs(m - np.array(tr.theta_true)[:, 0]) / std
 
 
-def test_mass_guess_five_times_off_is_recovered_within_three_sigma_before_the_goal():
+@pytest.mark.parametrize("seed", [0, 1])
+def test_mass_guess_five_times_off_is_recovered_within_three_sigma_before_the_goal(seed):
+    """Seed 1 ran into the table's edge at 10.5 s while the 157 kg model was in use."""
     # prior std 4.47 kg: the truth (31.4 kg) is 28 prior sigma from the 157 kg guess
-    out, z = closed_loop_mass_z([])
+    out, z = closed_loop_mass_z([], seed)
+    t = np.array(out.trace.t_s)
     assert out.status == "reached"
     assert out.estimate.counters.consistency_reinflations >= 1
-    assert z <= 3.0
+    assert np.all(z[t >= 5.0] <= 3.0)  # from 5 s on, to the goal
     assert abs(out.estimate.parameters.mass_kg / out.truth.parameters.mass_kg - 1) < 0.02
-    # without the consistency test the filter is still confidently wrong at that time
-    off, z_off = closed_loop_mass_z(
-        ['estimator.consistency_window_s="none"', f"run.time_limit_s={out.sim_time_s}"]
-    )
+    # the rejected model was replaced within seconds, well before the 16 s period,
+    # and the global plan made for 157 kg replanned
+    early = [t for t, what in out.counters.events if what.startswith("model handed over early")]
+    assert out.counters.early_model_updates == len(early) == 1
+    assert early[0] < 8.0
+    assert out.counters.global_replans >= 1
+    assert out.global_plan.mass_kg < 40.0
+    if seed != 0:
+        return
+    # without the consistency test the filter stays confidently wrong for much longer
+    off, z_off = closed_loop_mass_z(['estimator.consistency_window_s="none"'])
     assert off.estimate.counters.consistency_reinflations == 0
-    assert z_off > 3.0
+    t_off = np.array(off.trace.t_s)
+    assert np.all(z_off[(t_off >= 5.0) & (t_off <= 10.0)] > 10.0)

@@ -1,0 +1,79 @@
+"""When the loop hands the filter's estimate to the planners and the controller.
+
+The paper hands the estimate over every 16 s, which keeps transient estimates
+and a rapidly changing model out of the planners and the controller. That
+period assumes the prior is roughly right. When it is not (a payload five times
+heavier than the guess), the filter finds out within seconds: a consistency
+window fails and it re-opens its covariance
+(:mod:`rattle6d.estimation.consistency`). Until the next hand-off, the
+controller then steers with a model the data have rejected. On the granite
+table, steering the 31 kg robot (its centre of mass 12 cm off CM0) with the
+157 kg model, the controller traded the position for the attitude, and the
+robot drifted into the table's edge at 10 s in 4 of 8 seeds.
+
+So every second, the estimate is handed over early when the data reject the
+mass in use: the estimated mass lies more than :data:`REJECTED_SIGMA` prior
+standard deviations from it, and the data determine it better than the prior
+did (its std below the prior's, as for the arm's payload,
+:mod:`rattle6d.estimation.arm_modes`). The prior has then proved wrong, not
+merely noisy. A guess five times too light does not even fail a consistency
+window, yet the global plan made for it asks five times the acceleration the
+robot has. The test is on the mass because the mass scales every force the
+layers command and the global plan's timing, and because the data fix it first
+(within about 2 s on the shipped scenarios). The CoM and the inertia take longer
+to settle: on an ISS route, an early hand-off of an inertia estimate still 7 of
+its own sigma off made the run collide.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rattle6d.estimation.estimate import Estimate
+
+#: Distance, in prior standard deviations, beyond which the model in use counts as
+#: rejected by the data (and a global plan made for its mass as made for another body).
+REJECTED_SIGMA = 3.0
+#: Period of the check of the mass in use against the data [s].
+CHECK_PERIOD_S = 1.0
+
+
+class ModelHandoff:
+    """The hand-off schedule: every period, and a check of the mass every second.
+
+    Args:
+        period_s: Regular hand-off period [s] (paper: 16 s).
+        prior_std: Prior standard deviation of each estimated parameter (named units).
+        index: Positions of the estimated parameters in the named vector (the mass
+            is named entry 0; a filter that does not estimate it hands nothing early).
+    """
+
+    def __init__(self, period_s: float, prior_std: np.ndarray, index) -> None:
+        self.period_s = period_s
+        std, index = np.asarray(prior_std, dtype=float), np.asarray(index, dtype=int)
+        self.mass_std_kg = float(std[np.argmax(index == 0)]) if np.any(index == 0) else None
+        self.next_s = period_s
+        self.next_check_s = CHECK_PERIOD_S
+
+    @classmethod
+    def of_run(cls, scenario, estimator, index) -> ModelHandoff:
+        """The schedule of a run: its model-update period and its filter's prior."""
+        return cls(scenario.run.model_update_period_s, estimator.prior_std, index)
+
+    def due(self, t: float) -> str | None:
+        """``"period"`` (hand over), ``"check"`` (hand over if :meth:`rejects`) or none."""
+        if t >= self.next_s - 1e-9:
+            self.next_s += self.period_s
+            self.next_check_s = t + CHECK_PERIOD_S
+            return "period"
+        if self.mass_std_kg is not None and t >= self.next_check_s - 1e-9:
+            self.next_check_s = t + CHECK_PERIOD_S
+            return "check"
+        return None
+
+    def rejects(self, estimate: Estimate, mass_kg: float) -> bool:
+        """The data reject ``mass_kg`` (the model's, or a plan's): see the module text."""
+        if self.mass_std_kg is None:
+            return False
+        m, std = float(estimate.named[0]), float(estimate.named_std[0])
+        return std < self.mass_std_kg and abs(m - mass_kg) > REJECTED_SIGMA * self.mass_std_kg
