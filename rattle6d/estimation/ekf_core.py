@@ -67,8 +67,8 @@ class EkfCore:
         self._eta = slice(self.nv, self.nv + self.np_)
         self.names = self.coordinates.names
         prior_std, walk = resolved_std(s, prior, self.names)
-        self.prior_std = prior_std  # named units, in the order of ``names``
-        self._prior_mass_std = (
+        #: Prior std of the mass [kg]; none when the mass is not estimated.
+        self.prior_mass_std_kg = (
             float(prior_std[self.names.index("m")]) if "m" in self.names else None
         )
         self.prior_covariance = self.coordinates.covariance_from_named_std(prior, prior_std)
@@ -161,11 +161,11 @@ class EkfCore:
         bodies, can be far off: the prior is the better guess until the data
         have said more than it.
         """
-        if self._prior_mass_std is None:
+        if self.prior_mass_std_kg is None:
             return self.eta.copy()
         i = self.nv + self.names.index("m")
         std = np.exp(self.z[i]) * np.sqrt(max(self.P[i, i], 0.0))
-        return self.eta.copy() if std < self._prior_mass_std else self._arm_prior
+        return self.eta.copy() if std < self.prior_mass_std_kg else self._arm_prior
 
     def _follow_payload(self) -> None:
         """Rebuild the arm modes for :meth:`_arm_body` (no-op without an arm or if unchanged)."""

@@ -27,8 +27,6 @@ its own sigma off made the run collide.
 
 from __future__ import annotations
 
-import numpy as np
-
 from rattle6d.estimation.estimate import Estimate
 
 #: Distance, in prior standard deviations, beyond which the model in use counts as
@@ -43,22 +41,19 @@ class ModelHandoff:
 
     Args:
         period_s: Regular hand-off period [s] (paper: 16 s).
-        prior_std: Prior standard deviation of each estimated parameter (named units).
-        index: Positions of the estimated parameters in the named vector (the mass
-            is named entry 0; a filter that does not estimate it hands nothing early).
+        mass_std_kg: Prior standard deviation of the mass [kg]; none (the mass is
+            not estimated): nothing is handed over early.
     """
 
-    def __init__(self, period_s: float, prior_std: np.ndarray, index) -> None:
-        self.period_s = period_s
-        std, index = np.asarray(prior_std, dtype=float), np.asarray(index, dtype=int)
-        self.mass_std_kg = float(std[np.argmax(index == 0)]) if np.any(index == 0) else None
+    def __init__(self, period_s: float, mass_std_kg: float | None) -> None:
+        self.period_s, self.mass_std_kg = period_s, mass_std_kg
         self.next_s = period_s
         self.next_check_s = CHECK_PERIOD_S
 
     @classmethod
-    def of_run(cls, scenario, estimator, index) -> ModelHandoff:
-        """The schedule of a run: its model-update period and its filter's prior."""
-        return cls(scenario.run.model_update_period_s, estimator.prior_std, index)
+    def of_run(cls, scenario, estimator) -> ModelHandoff:
+        """The schedule of a run: its model-update period and its filter's mass prior."""
+        return cls(scenario.run.model_update_period_s, estimator.prior_mass_std_kg)
 
     def due(self, t: float) -> str | None:
         """``"period"`` (hand over), ``"check"`` (hand over if :meth:`rejects`) or none."""

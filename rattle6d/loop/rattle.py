@@ -85,7 +85,7 @@ class RattleLoop:
         self.plan_coast_s = 0.0  # how long the reference coasts past the plan's end
         self.plan_states = self.plan_inputs = None
         self.next_local = 0.0
-        self.handoff = ModelHandoff.of_run(s, c.estimator, self.est_index)
+        self.handoff = ModelHandoff.of_run(s, c.estimator)
         self.replan_for_mass = False  # the global plan's mass proved wrong
         self.obstacle_events = list(s.run.obstacle_events)
 

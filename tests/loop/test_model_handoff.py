@@ -7,7 +7,6 @@ import numpy as np
 from rattle6d.loop.model_handoff import CHECK_PERIOD_S, REJECTED_SIGMA, ModelHandoff
 
 STD = np.array([4.0, 0.05, 0.05, 0.3])  # m, cx, cy, Izz (named units)
-INDEX = [0, 1, 2, 3]
 
 
 class _Estimate:
@@ -16,7 +15,7 @@ class _Estimate:
 
 
 def test_the_estimate_goes_over_every_period_and_the_mass_is_checked_every_second():
-    h = ModelHandoff(16.0, STD, INDEX)
+    h = ModelHandoff(16.0, STD[0])
     times = np.round(np.arange(0.0, 33.0, 0.1), 6)
     due = [(float(t), why) for t in times if (why := h.due(t))]
     periods = [t for t, why in due if why == "period"]
@@ -29,7 +28,7 @@ def test_the_estimate_goes_over_every_period_and_the_mass_is_checked_every_secon
 
 
 def test_the_model_is_rejected_by_its_mass_beyond_three_prior_std_once_the_data_know_it():
-    h = ModelHandoff(16.0, STD, INDEX)
+    h = ModelHandoff(16.0, STD[0])
     used = np.array([25.0, 0.0, -0.05, 0.75])
     settled = 0.1 * STD
     near, far = used.copy(), used.copy()
@@ -47,7 +46,6 @@ def test_the_model_is_rejected_by_its_mass_beyond_three_prior_std_once_the_data_
 
 
 def test_without_the_mass_estimated_nothing_is_checked_or_rejected():
-    h = ModelHandoff(16.0, STD[1:], [1, 2, 3])
-    assert h.mass_std_kg is None
+    h = ModelHandoff(16.0, None)
     assert [h.due(t) for t in (1.0, 2.0, 16.0)] == [None, None, "period"]
     assert not h.rejects(_Estimate([31.4, 0, 0, 1.0], 0.1 * STD), 156.8)
