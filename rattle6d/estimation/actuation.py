@@ -21,6 +21,9 @@ import numpy as np
 
 from rattle6d.estimation.settings import NoiseModel
 
+#: Distinct intervals whose coefficients are kept (then the memo starts afresh).
+KNOWN_INTERVALS = 256
+
 
 class ActuatorModel:
     """The lag state and the per-interval quantities of the actuator model.
@@ -32,6 +35,7 @@ class ActuatorModel:
     def __init__(self, noise: NoiseModel) -> None:
         self.period_s = noise.actuator_period_s
         self.tau_s = noise.actuator_time_constant_s
+        self._known: dict[float, tuple] = {}
 
     def steps(self, dt_s: float) -> tuple[int, float]:
         """Actuator updates within ``dt_s`` and their length (one when continuous)."""
@@ -50,12 +54,25 @@ class ActuatorModel:
         Returns:
             ``(mean wrench, new lag state, steps k, step length, decay per step)``.
         """
+        coefficients = self._known.get(dt_s)
+        if coefficients is None:  # the loop's few distinct intervals: computed once each
+            if len(self._known) >= KNOWN_INTERVALS:
+                self._known.clear()
+            coefficients = self._known[dt_s] = self._coefficients(dt_s)
+        k, h, d, mean_share, end_share = coefficients
+        if self.tau_s <= 0:
+            return target.copy(), target.copy(), k, h, d
+        offset = lag - target
+        return target + offset * mean_share, target + offset * end_share, k, h, d
+
+    def _coefficients(self, dt_s: float):
+        """``(k, h, decay, mean share, end share)`` of the lag offset over ``dt_s``."""
         k, h = self.steps(dt_s)
         d = self.decay(h)
         if self.tau_s <= 0:
-            return target.copy(), target.copy(), k, h, d
+            return k, h, d, 0.0, 0.0
         if self.period_s > 0:
-            mean = target + (lag - target) * (d * (1.0 - d**k) / (k * (1.0 - d)))
+            mean = d * (1.0 - d**k) / (k * (1.0 - d))
         else:
-            mean = target + (lag - target) * (self.tau_s / dt_s * (1.0 - d))
-        return mean, target + (lag - target) * d**k, k, h, d
+            mean = self.tau_s / dt_s * (1.0 - d)
+        return k, h, d, mean, d**k

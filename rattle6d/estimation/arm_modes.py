@@ -42,6 +42,8 @@ from rattle6d.model.urdf_document import load_document
 
 #: Payload mass below which the arm is taken as empty (relative to the robot proper).
 EMPTY_PAYLOAD = 1e-3
+#: Distinct intervals whose transitions :meth:`ArmModes.transition` keeps at once.
+KNOWN_TRANSITIONS = 256
 #: The robot's link payloads are mounted on (the shipped payloads' parent link).
 GRASP_FRAME = "grasp_frame"
 
@@ -134,6 +136,7 @@ class ArmModes:
         self.B = np.vstack([np.zeros((na, force.shape[1])), force])
         self.C = np.hstack([np.zeros((self.mode.nv, na)), -self._twist_to_cm0 @ coupling])
         self._blocks: dict = {}
+        self._transitions: dict = {}
 
     # ---- discrete propagation -----------------------------------------------------------
     def steps(self, dt_s: float) -> tuple[int, float]:
@@ -169,6 +172,24 @@ class ArmModes:
             stacked = np.concatenate(terms, axis=1)
             self._blocks[key] = (np.linalg.matrix_power(phi, k), s1, s2, stacked)
         return self._blocks[key]
+
+    def transition(self, k: int, h_s: float, decay: float):
+        """:meth:`blocks` as the compiled filter step takes them (cached).
+
+        Returns:
+            ``(Phi^k, S1, S2, W)``, with ``W @ wrench_var`` the
+            :meth:`noise_covariance` of the steps, vectorised column-major.
+        """
+        found = self._transitions.get((k, h_s, decay))
+        if found is None:
+            if len(self._transitions) >= KNOWN_TRANSITIONS:
+                self._transitions.clear()
+            phi, s1, s2, stacked = self.blocks(k, h_s, decay)
+            nf, nv = stacked.shape[0], self.B.shape[1]
+            t = stacked.reshape(nf, k, nv)  # [flex state, step, wrench axis]
+            w = np.einsum("ajc,bjc->bac", t, t).reshape(nf * nf, nv)  # column-major vec
+            found = self._transitions[(k, h_s, decay)] = (phi, s1, s2, w)
+        return found
 
     @staticmethod
     def noise_covariance(stacked: np.ndarray, wrench_var: np.ndarray) -> np.ndarray:

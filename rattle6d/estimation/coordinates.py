@@ -136,9 +136,16 @@ class ParameterCoordinates:
         eta = ca.SX.sym("eta", self.size)
         named = _named_from_xi_expr(mode, self._xi_expr(eta))
         self.to_named_fn = ca.Function("eta_to_named", [eta], [named], ["eta"], ["named"])
-        self.named_jacobian_fn = ca.Function(
-            "eta_to_named_jacobian", [eta], [ca.densify(ca.jacobian(named, eta))], ["eta"], ["J"]
-        )
+        jac = ca.densify(ca.jacobian(named, eta))
+        self.named_jacobian_fn = ca.Function("eta_to_named_jacobian", [eta], [jac], ["eta"], ["J"])
+        both = ca.Function("eta_to_named_and_jacobian", [eta], [named, jac.T])  # J^T: column-major
+        self._eta_in = np.zeros(self.size)
+        self._named_out = np.zeros(len(self.named_names))
+        self._jac_out = np.zeros((len(self.named_names), self.size))
+        self._both = both.buffer()
+        self._both[0].set_arg(0, memoryview(self._eta_in))
+        self._both[0].set_res(0, memoryview(self._named_out))
+        self._both[0].set_res(1, memoryview(self._jac_out))
 
     # ---- symbolic ---------------------------------------------------------------------
     def _xi_expr(self, eta):
@@ -162,6 +169,12 @@ class ParameterCoordinates:
     def to_named(self, eta: np.ndarray) -> np.ndarray:
         """Full named vector of the mode (``NAMES_6DOF`` or ``NAMES_3DOF``)."""
         return np.asarray(self.to_named_fn(eta)).ravel()
+
+    def named_and_jacobian(self, eta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`to_named` and :meth:`named_jacobian` in one call, through a buffer."""
+        self._eta_in[:] = eta
+        self._both[1]()
+        return self._named_out.copy(), self._jac_out.copy()
 
     def named_jacobian(self, eta: np.ndarray) -> np.ndarray:
         """``d named / d eta`` (rows: the mode's named vector, columns: ``eta``)."""

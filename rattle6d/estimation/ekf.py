@@ -32,9 +32,10 @@ large for the covariance (a wrong, over-confident prior).
 Robustness. A missing or non-finite measurement skips the update; an innovation
 with NIS above the chi-square gate is rejected and counted (after
 ``max_consecutive_rejections`` in a row the twist alone is re-synchronised to
-the measurement); the covariance is updated in Joseph form, symmetrised, and
-repaired by eigenvalue clipping if it stops being positive definite. Nothing
-here raises in the loop.
+the measurement); the covariance update is symmetric by construction and
+repaired by eigenvalue clipping if it stops being positive definite. Both steps
+run compiled (:mod:`~rattle6d.estimation.filter_steps`). Nothing here raises in
+the loop.
 
 Loop usage (the command may change between two samples: predict in pieces)::
 
@@ -47,6 +48,7 @@ Loop usage (the command may change between two samples: predict in pieces)::
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -140,13 +142,13 @@ class ParameterEkf(EkfCore):
         wrench = np.asarray(wrench_body, dtype=float).ravel()
         if (
             wrench.shape[0] != self.nv
-            or not np.all(np.isfinite(wrench))
-            or not (np.isfinite(dt_s) and dt_s > 0)
+            or not math.isfinite(wrench.sum())  # (a sum is finite iff every entry is)
+            or not (math.isfinite(dt_s) and dt_s > 0)
         ):
             self.counters.refused_predictions += 1
             return False
         if self._limit is not None:
-            wrench = np.clip(wrench, -self._limit, self._limit)
+            wrench = np.minimum(np.maximum(wrench, -self._limit), self._limit)
         if self._history is None:
             return self.propagate(wrench, dt_s)
         self._history.add_prediction(dt_s, wrench)
@@ -163,7 +165,7 @@ class ParameterEkf(EkfCore):
         """Fuse one measured body twist (``None`` or non-finite: skipped)."""
         nv = self.nv
         y = None if twist_body is None else np.asarray(twist_body, dtype=float).ravel()
-        if y is None or y.shape[0] != nv or not np.all(np.isfinite(y)):
+        if y is None or y.shape[0] != nv or not math.isfinite(y.sum()):
             self.counters.skipped_missing += 1
             return self._report("missing", np.full(nv, np.nan), float("nan"))
         report = self.correct(y)

@@ -9,6 +9,8 @@ CRLB (:mod:`~rattle6d.estimation.crlb`) runs the core along the truth.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.stats import chi2
 
@@ -16,6 +18,7 @@ from rattle6d.estimation.actuation import ActuatorModel
 from rattle6d.estimation.arm_modes import ArmModes
 from rattle6d.estimation.coordinates import ParameterCoordinates
 from rattle6d.estimation.estimate import EkfCounters, Estimate, UpdateReport
+from rattle6d.estimation.filter_steps import FilterSteps
 from rattle6d.estimation.relinearisation import FilterState
 from rattle6d.estimation.settings import EkfSettings, NoiseModel, resolved_std
 from rattle6d.estimation.twist_model import TwistModel
@@ -57,7 +60,7 @@ class EkfCore:
         self.noise = n = noise
         estimated = s.parameters or mode.default_estimated
         self.coordinates = ParameterCoordinates(mode, estimated, prior)
-        self.model = TwistModel(self.coordinates, compile=s.compile)
+        self.model = TwistModel(self.coordinates)
         self.mode = mode
         self.arm = arm
         self.actuators = ActuatorModel(n)
@@ -87,25 +90,40 @@ class EkfCore:
                     f"EKF wrench_limit must hold {self.nv} positive bounds, got {n.wrench_limit}"
                 )
         self._arm_eta, self._arm_set, self._logdet = None, False, 0.0
+        self.steps = FilterSteps(self.model, self.nf, compile=s.compile)
         self._setup_buffers()
         self.reset_state(prior)
 
     def _setup_buffers(self) -> None:
-        nv, np_ = self.nv, self.np_
-        self._in = [np.zeros(nv), np.zeros(nv), np.zeros(np_), np.zeros(1)]
-        self._out = [np.zeros(nv), np.zeros(nv * nv), np.zeros(nv * nv), np.zeros(nv * np_)]
-        self._f = np.eye(self.n)  # transition matrix, blocks rewritten each step
-        self._q = np.zeros((self.n, self.n))  # process noise, blocks rewritten each step
-        self._twist_diag = np.diag_indices(nv)
-        self._eye = np.eye(self.n)
-        self._h = np.zeros((nv, self.n))  # measurement matrix [I 0 C]
+        """Bind the compiled steps' inputs and outputs to arrays written in place."""
+        nv, np_, nf, n = self.nv, self.np_, self.nf, self.n
+        self._h = np.zeros((nv, n))  # measurement matrix [I 0 C]
         self._h[:, :nv] = np.eye(nv)
         self._checks = 0
-        self._buf, self._eval = self.model.jacobians_fn.buffer()
-        for k, a in enumerate(self._in):
-            self._buf.set_arg(k, memoryview(a))
-        for k, a in enumerate(self._out):
-            self._buf.set_res(k, memoryview(a))
+        zeros = np.zeros
+        # CasADi reads matrices column-major: a matrix goes in as its transpose
+        # (P and the random walk are symmetric)
+        self._pin = [zeros(n), zeros((n, n)), zeros(nv), zeros(np_), zeros(1), zeros(1)]
+        self._pin += [zeros(nv), self.walk_rate.copy(), self.twist_density_var.copy()]
+        if nf:
+            shapes = [nv, nv, (nf, nf), (nv, nf), (nv, nf), (nv, nf * nf)]
+            self._pin += [zeros(sh) for sh in shapes]
+        self._pout = [zeros(n), zeros((n, n)), zeros(1)]
+        self._cin = [zeros(n), zeros((n, n)), zeros(nv), zeros((nf, nv))]
+        self._cin += [self.meas_var.copy(), self._prior_eta.copy()]
+        self._cout = [zeros(nv), zeros(1), zeros(1), zeros(n), zeros((n, n)), zeros(1), zeros(1)]
+        self._arm_blocks = None
+        self._predict, self._correct = None, None
+        for fn, ins, outs, attr in (
+            (self.steps.predict_fn, self._pin, self._pout, "_predict"),
+            (self.steps.correct_fn, self._cin, self._cout, "_correct"),
+        ):
+            buf, run = fn.buffer()
+            for k, arr in enumerate(ins):
+                buf.set_arg(k, memoryview(arr))
+            for k, arr in enumerate(outs):
+                buf.set_res(k, memoryview(arr))
+            setattr(self, attr, (buf, run))  # the buffer must outlive its runs
 
     # ---- state ---------------------------------------------------------------------------
     def reset_state(self, prior: InertialParameters | None = None, time_s: float = 0.0) -> None:
@@ -149,6 +167,8 @@ class EkfCore:
             return
         self.arm.set_body(None if eta is None else self.coordinates.to_parameters(eta))
         self._h[:, self.nv + self.np_ :] = self.arm.C
+        self._cin[3][:] = self.arm.C.T
+        self._arm_blocks = None  # new modes, new transition
         self._arm_eta, self._arm_set = eta, True
 
     def _arm_body(self) -> np.ndarray:
@@ -188,7 +208,7 @@ class EkfCore:
 
     # ---- the two steps -----------------------------------------------------------------
     def propagate(self, wrench: np.ndarray, dt_s: float, eta_lin: np.ndarray | None = None) -> bool:
-        """One prediction under the saturated command ``wrench``.
+        """One prediction under the saturated command ``wrench`` (:mod:`.filter_steps`).
 
         Args:
             wrench: Commanded body wrench at CM0, already saturated.
@@ -203,44 +223,33 @@ class EkfCore:
         u, self._lag, k, h, decay = self.actuators.advance(lag0, wrench, dt_s)
         if not self.initialised:
             return True
-        nv, np_ = self.nv, self.np_
-        p = nv + np_
-        eta = self.z[nv:p]
-        lin = eta if eta_lin is None else eta_lin
-        self._in[0][:] = self.z[:nv]
-        self._in[1][:] = u
-        self._in[2][:] = lin
-        self._in[3][0] = dt_s
-        self._eval()
-        if not (np.isfinite(self._out[0]).all() and np.isfinite(self._out[3]).all()):
+        a = self._pin
+        a[0][:] = self.z
+        a[1][:] = self.P
+        a[2][:] = u
+        a[3][:] = self.z[self._eta] if eta_lin is None else eta_lin
+        a[4][0], a[5][0] = dt_s, k
+        if self.actuators.period_s > 0:
+            np.multiply(u, self.noise.multiplicative_std, out=a[6])
+            a[6] *= a[6]
+            a[6] += self.wrench_var
+        else:  # continuous actuators: no noise of their own
+            a[6][:] = 0.0
+        if self.arm is not None:
+            a[9][:] = wrench
+            np.subtract(lag0, wrench, out=a[10])
+            blocks = self.arm.transition(k, h, decay)
+            if blocks is not self._arm_blocks:
+                for dst, src in zip(a[11:], blocks, strict=True):
+                    dst[:] = src.T
+                self._arm_blocks = blocks
+        self._predict[1]()
+        z, cov, check = self._pout
+        if not math.isfinite(check[0]):
             self.counters.refused_predictions += 1
             return False
-        # a diverging estimate can overflow the covariance: it is repaired (and
-        # counted) at the next update, so the overflow is not worth a warning
-        with np.errstate(over="ignore", invalid="ignore"):
-            a = self._out[1].reshape(nv, nv, order="F")
-            b = self._out[2].reshape(nv, nv, order="F") / k  # one actuator step's share
-            g = self._out[3].reshape(nv, np_, order="F")
-            f = self._f
-            f[:nv, :nv] = a
-            f[:nv, nv:p] = g
-            wvar = self.wrench_var + (self.noise.multiplicative_std * u) ** 2
-            if self.actuators.period_s <= 0:
-                wvar = np.zeros(nv)  # continuous actuators: no noise of their own
-            q = self._q  # every non-zero block is written below
-            bw = b * wvar
-            q[:nv, :nv] = bw @ b.T * k
-            q[self._twist_diag] += self.twist_density_var * dt_s
-            q[nv:p, nv:p] = self.walk_rate * dt_s
-            self.z[:nv] = self._out[0] if eta_lin is None else self._out[0] + g @ (eta - lin)
-            if self.arm is not None:
-                phi, s1, s2, stacked = self.arm.blocks(k, h, decay)
-                f[p:, p:] = phi
-                self.z[p:] = phi @ self.z[p:] + s1 @ wrench + s2 @ (lag0 - wrench)
-                q[:nv, p:] = bw @ s1.T
-                q[p:, :nv] = q[:nv, p:].T
-                q[p:, p:] = self.arm.noise_covariance(stacked, wvar)
-            self.P = f @ self.P @ f.T + q
+        self.z = z.copy()
+        self.P = cov.copy()
         self.counters.predictions += 1
         return True
 
@@ -251,18 +260,17 @@ class EkfCore:
             self._resynchronise(y, count=False)
             self.initialised = True
             return self._report("initialised", np.zeros(nv), 0.0)
-        if not np.isfinite(self.P).all():
+        if not math.isfinite(self.P.sum()):
             self._repair()
-        h = self._h
-        innov = y - h @ self.z
-        ph, cov, s_inv, nis = self._innovation_covariance(innov)
-        if not (np.isfinite(nis) and nis >= 0):
+        innov, nis, logdet, z_new, cov_new, check, largest = self._corrected(y)
+        if not (math.isfinite(nis) and nis >= 0):  # P not positive definite
             self._repair()
-            ph, cov, s_inv, nis = self._innovation_covariance(innov)
-        if not (np.isfinite(nis) and nis >= 0):  # nothing sensible left: keep the state
+            innov, nis, logdet, z_new, cov_new, check, largest = self._corrected(y)
+        innov = innov.copy()
+        if not (math.isfinite(nis) and nis >= 0):  # nothing sensible left: keep the state
             self.counters.rejected_outliers += 1
             return self._report("rejected", innov, float("inf"))
-        self._logdet = float(np.linalg.slogdet(cov)[1])
+        self._logdet = logdet
         if nis > self.gate:
             self._rejections += 1
             self.counters.rejected_outliers += 1
@@ -271,53 +279,49 @@ class EkfCore:
             self._resynchronise(y)
             return self._report("resynchronised", innov, nis)
         self._rejections = 0
-        gain = ph @ s_inv
-        z_new = self.z + gain @ innov
-        if not np.isfinite(z_new).all():
+        if not math.isfinite(check):
             self.counters.rejected_outliers += 1
             return self._report("rejected", innov, nis)
-        offset = z_new[self._eta] - self._prior_eta
-        if np.abs(offset).max() > ETA_BOUND:
+        z_new = z_new.copy()
+        if largest > ETA_BOUND:
             # projected onto the bound, the covariance updated all the same: refusing
             # the update would keep a wide covariance, and every later gain, as it is
+            offset = z_new[self._eta] - self._prior_eta
             z_new[self._eta] = self._prior_eta + np.clip(offset, -ETA_BOUND, ETA_BOUND)
             self.counters.bounded_updates += 1
         self.z = z_new
-        ikh = self._eye - gain @ h
-        self.P = ikh @ self.P @ ikh.T + (gain * self.meas_var) @ gain.T  # Joseph form
-        self._symmetrise_and_check()
+        self.P = cov_new.copy()  # symmetric to the bit
+        self._check_covariance()
         self.counters.updates += 1
         return self._report("updated", innov, nis)
 
-    def _innovation_covariance(self, innov: np.ndarray):
-        """``(P H^T, S, S^-1, NIS)``; a singular or non-finite S gives NIS = nan."""
-        ph = self.P @ self._h.T
-        cov = self._h @ ph + self.R  # 6x6 or 3x3, PD as P is
-        with np.errstate(all="ignore"):
-            try:
-                s_inv = np.linalg.inv(cov)
-            except np.linalg.LinAlgError:
-                return ph, cov, cov, float("nan")
-            return ph, cov, s_inv, float(innov @ s_inv @ innov)
+    def _corrected(self, y: np.ndarray):
+        """The compiled correction at the current state: its outputs, scalars as floats."""
+        a = self._cin
+        a[0][:] = self.z
+        a[1][:] = self.P
+        a[2][:] = y
+        self._correct[1]()
+        innov, nis, logdet, z_new, cov_new, check, largest = self._cout
+        scalars = float(nis[0]), float(logdet[0])
+        return innov, *scalars, z_new, cov_new, float(check[0]), float(largest[0])
 
     # ---- outputs -----------------------------------------------------------------------------
     def estimate(self) -> Estimate:
         """The current estimate with delta-method std in named units."""
         eta = self.eta.copy()
         cov = self.parameter_covariance.copy()
-        named = self.coordinates.to_named(eta)
-        named_cov = self.coordinates.named_covariance(eta, cov)
-        std = np.sqrt(np.clip(np.diag(named_cov), 0.0, None))
-        counters = EkfCounters(**vars(self.counters))
+        named, jac = self.coordinates.named_and_jacobian(eta)
+        var = np.einsum("ij,jk,ik->i", jac, cov, jac)  # diag(J P J^T), the delta method
         return Estimate(
-            self.time_s,
-            self.names,
-            eta,
-            cov,
-            self.coordinates.to_parameters(eta),
-            named,
-            std,
-            counters,
+            time_s=self.time_s,
+            names=self.names,
+            coordinates=eta,
+            covariance=cov,
+            named=named,
+            named_std=np.sqrt(np.clip(var, 0.0, None)),
+            counters=EkfCounters(**vars(self.counters)),
+            body_of=self.coordinates.to_parameters,
         )
 
     def nees(self, truth: InertialParameters) -> float:
@@ -340,12 +344,11 @@ class EkfCore:
         self._rejections = 0
         self.counters.resynchronised += int(count)
 
-    def _symmetrise_and_check(self) -> None:
-        """Symmetrise; check the diagonal every update and a full Cholesky every few."""
-        self.P = 0.5 * (self.P + self.P.T)
+    def _check_covariance(self) -> None:
+        """Check the diagonal every update and a full Cholesky every few."""
         self._checks += 1
         diag = self.P.diagonal()
-        if not (np.isfinite(diag).all() and (diag > 0).all()):
+        if not (diag.min() > 0 and math.isfinite(diag.sum())):
             self._repair()
             return
         if self._checks % FULL_CHECK_EVERY == 0:

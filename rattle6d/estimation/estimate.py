@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -60,20 +62,25 @@ class Estimate:
         time_s: Filter time [s].
         names: Estimated named parameters.
         coordinates: ``eta`` (filter coordinates) and ``covariance`` its covariance.
-        parameters: The estimated body (always physical).
         named: Full named vector of the mode (NAMES_6DOF or NAMES_3DOF).
         named_std: Delta-method std of ``named`` (0 for parameters not estimated).
         counters: Copy of the filter's counters.
+        body_of: The body of a coordinate vector (gives :attr:`parameters`).
     """
 
     time_s: float
     names: tuple[str, ...]
     coordinates: np.ndarray
     covariance: np.ndarray
-    parameters: InertialParameters
     named: np.ndarray
     named_std: np.ndarray
-    counters: EkfCounters = field(default_factory=EkfCounters)
+    counters: EkfCounters
+    body_of: Callable[[np.ndarray], InertialParameters] = field(repr=False)
+
+    @cached_property
+    def parameters(self) -> InertialParameters:
+        """The estimated body (always physical), built when first asked for."""
+        return self.body_of(self.coordinates)
 
     def as_dict(self) -> dict[str, tuple[float, float]]:
         """``{name: (value, std)}`` of the estimated parameters."""

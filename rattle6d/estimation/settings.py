@@ -75,9 +75,9 @@ class EkfSettings(Settings):
             guess's (either way) with a std below the mass itself; otherwise they
             keep the last plausible estimate (counted as ``implausible_estimates``);
             none: any finite estimate.
-        compile: Generate C for the twist step and its Jacobians and compile it
-            with gcc (cached, the same bits as CasADi's virtual machine, which is
-            used without a compiler).
+        compile: Run the filter's prediction and correction compiled with gcc
+            (kept in the solver store; the same bits as CasADi's virtual machine,
+            which is used without a compiler).
     """
 
     parameters: tuple[str, ...] | None = setting(None, choices=NAMES_6DOF, nullable=True)

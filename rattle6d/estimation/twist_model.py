@@ -18,8 +18,9 @@ in closed form about the CoM, which is ~10x cheaper than a symbolic 6x6 solve
     A = \partial\phi/\partial\nu,\ B = \partial\phi/\partial u,\ G = \partial\phi/\partial\eta.
 
 Everything is one CasADi Function built once; ``eta`` and ``dt`` are inputs.
-The filter runs the Jacobians compiled (:mod:`rattle6d.codegen`), which
-does not depend on the prior, so one library serves every payload.
+The filter inlines the symbolic Jacobians into its compiled prediction
+(:mod:`rattle6d.estimation.filter_steps`); they do not depend on the prior
+when every parameter is estimated, so one library serves every payload.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ class TwistModel:
         rate_fn: ``(v, u, eta) -> v_dot``.
         step_fn: ``(v, u, eta, dt) -> v_next`` (RK4).
         jacobians_fn: ``(v, u, eta, dt) -> (v_next, A, B, G)``.
+        symbolic_jacobians_fn: The same, always the SX Function (to inline elsewhere).
         compiled: Whether ``jacobians_fn`` runs compiled.
     """
 
@@ -79,6 +81,7 @@ class TwistModel:
             ["v_next", "A", "B", "G"],
             {"cse": True},
         )
+        self.symbolic_jacobians_fn = self.jacobians_fn
         self.compiled = False
         if compile:
             name = f"twist_{mode.name}_{'_'.join(coordinates.names)}"

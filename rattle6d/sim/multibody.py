@@ -77,12 +77,16 @@ class MultibodyPlant:
         self._q_ref_arm = self.q_ref[self.nq_root :].copy()
         self._neg_stiffness = -self.stiffness
         self._twist_axes = list(self.mode.wrench_axes)
+        axes = self._twist_axes  # a CM0 wrench acts on the root by the dual adjoint
+        self._cm0_to_root = self.placement.toDualActionMatrix()[np.ix_(axes, axes)].copy()
 
     # ---- dynamics -------------------------------------------------------------------
     def root_force_from_cm0(self, wrench_cm0: np.ndarray) -> np.ndarray:
-        """Root generalized force of a body wrench given at CM0 in body axes."""
-        force = self.placement.act(pin.Force(_embed6(self.mode, wrench_cm0)))
-        return _restrict(self.mode, force.vector)
+        """Root generalized force of a body wrench given at CM0 in body axes.
+
+        A stack of wrenches ``(k, nv)`` gives the stack of forces.
+        """
+        return np.asarray(wrench_cm0, dtype=float) @ self._cm0_to_root.T
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, root_force: np.ndarray) -> np.ndarray:
         """``pin.aba`` with the root force and the arm servo torques."""

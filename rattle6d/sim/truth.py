@@ -189,13 +189,16 @@ class TruthSimulator:
         environment = self.environment if self.environment.active else None
         stats = self.stats
         out: list[Measurement] = []
+        forces, stage = None, None  # the root forces of the applied wrenches, per plant
         for i in range(n_steps):
             plant = self._plants[self._stage]
             if environment is None:
-                wrench = applied[i] + 0.0  # what adding the inactive environment's +0 does
+                if stage != self._stage:
+                    forces, stage = plant.root_force_from_cm0(applied), self._stage
+                root_force = forces[i]
             else:
                 wrench = applied[i] + environment.wrench(plant.cm0_twist(self._v), dt)
-            root_force = plant.root_force_from_cm0(wrench)
+                root_force = plant.root_force_from_cm0(wrench)
             self._q, self._v = plant.step(self._q, self._v, root_force, dt)
             self._k += 1
             stats.steps += 1

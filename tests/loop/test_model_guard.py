@@ -21,7 +21,7 @@ def scaled(estimate, factor: float, std_factor: float = 1.0):
     std[0] *= factor * std_factor
     p = estimate.parameters
     body = InertialParameters(p.mass_kg * factor, p.com_body_m, p.inertia_com_kgm2)
-    return replace(estimate, named=named, named_std=std, parameters=body)
+    return replace(estimate, named=named, named_std=std, body_of=lambda _eta: body)
 
 
 def test_plausible_refuses_absurd_masses_uncertain_masses_and_non_finite_values():
@@ -83,7 +83,7 @@ def inflated(estimate, inertia_kgm2: float):
     names = list(estimate.names) if hasattr(estimate, "names") else None
     if names is None or len(named) == 10:
         named[4], named[5], named[6] = inertia[0, 0], inertia[1, 1], inertia[2, 2]
-    return replace(estimate, named=named, parameters=body)
+    return replace(estimate, named=named, body_of=lambda _eta: body)
 
 
 ROUTE = Path(__file__).resolve().parents[2] / "tools" / "study" / "iss_route_jpm_us_lab.toml"
