@@ -82,6 +82,16 @@ class Estimate:
         """The estimated body (always physical), built when first asked for."""
         return self.body_of(self.coordinates)
 
+    def __getstate__(self) -> dict:
+        """Pickled with its body, without the builder (which holds compiled Functions)."""
+        state = dict(self.__dict__)
+        state["parameters"] = self.parameters
+        state["body_of"] = None
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+
     def as_dict(self) -> dict[str, tuple[float, float]]:
         """``{name: (value, std)}`` of the estimated parameters."""
         names_all = NAMES_3DOF if len(self.named) == 4 else NAMES_6DOF

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -157,3 +159,7 @@ def test_the_estimate_is_the_delta_method_of_the_coordinates(iss_robot):
     body = ekf.coordinates.to_parameters(ekf.eta)
     assert est.parameters.mass_kg == body.mass_kg
     np.testing.assert_array_equal(est.parameters.inertia_com_kgm2, body.inertia_com_kgm2)
+    copy = pickle.loads(pickle.dumps(ekf.estimate()))  # e.g. to a campaign worker's parent
+    assert copy.body_of is None
+    np.testing.assert_array_equal(copy.parameters.com_body_m, body.com_body_m)
+    np.testing.assert_array_equal(copy.named_std, est.named_std)
