@@ -1,8 +1,8 @@
 r"""The EKF's prediction and correction, each one compiled CasADi Function.
 
 A step of the filter is some thirty small matrix operations on a state of at
-most 22 (twist, ten coordinates, six arm modes); run one by one from Python,
-their call overhead costs several times their arithmetic. Here each step is a
+most 28 (twist, ten coordinates, twelve arm-mode states); run one by one from
+Python, their call overhead costs several times their arithmetic. Here each step is a
 single SX Function, structure-aware (the transition matrix's identity and zero
 blocks, the measurement matrix ``[I 0 C]``), compiled once per machine and kept
 in the solver store (:mod:`rattle6d.solver_store`, keyed by this module and the
