@@ -126,7 +126,7 @@ class FilterSteps:
         model = self._model
         h = hashlib.sha256(Path(__file__).read_bytes())  # how the steps are assembled
         h.update(repr((self.nv, self.np_, self.nf)).encode())
-        h.update(model.symbolic_jacobians_fn.serialize().encode())
+        h.update(model.jacobians_fn.serialize().encode())
         name = f"ekf_{model.mode.name}_{self.np_}_{self.nf}"
         path = stored_library(name, h.digest(), self._source)
         if path is None:
@@ -154,7 +154,7 @@ class FilterSteps:
         dt, k = ca.SX.sym("dt"), ca.SX.sym("k")
         wvar, density = ca.SX.sym("wvar", nv), ca.SX.sym("density", nv)
         walk = ca.SX.sym("walk", np_, np_)
-        v_next, a, b, g = model.symbolic_jacobians_fn(z[:nv], u, lin, dt)
+        v_next, a, b, g = model.jacobians_fn(z[:nv], u, lin, dt)
         b = b / k  # one actuator step's share
         bw = b @ ca.diag(wvar)
         f = ca.SX(n, n)

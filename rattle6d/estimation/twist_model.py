@@ -28,7 +28,6 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from rattle6d.codegen import compiled_or_vm
 from rattle6d.dynamics.integrators import rk4
 from rattle6d.dynamics.twist import twist_rate_expr
 from rattle6d.estimation.coordinates import ParameterCoordinates
@@ -39,19 +38,15 @@ class TwistModel:
 
     Args:
         coordinates: The filter's parameter coordinates (mode and estimated subset).
-        compile: Compile ``jacobians_fn`` (cached on disk); without a compiler, or
-            if the build fails, it stays a virtual-machine Function.
 
     Attributes:
         nv: Twist size (6 or 3); ``nu``: wrench size; ``np_``: number of coordinates.
         rate_fn: ``(v, u, eta) -> v_dot``.
         step_fn: ``(v, u, eta, dt) -> v_next`` (RK4).
-        jacobians_fn: ``(v, u, eta, dt) -> (v_next, A, B, G)``.
-        symbolic_jacobians_fn: The same, always the SX Function (to inline elsewhere).
-        compiled: Whether ``jacobians_fn`` runs compiled.
+        jacobians_fn: ``(v, u, eta, dt) -> (v_next, A, B, G)`` (SX, to inline elsewhere).
     """
 
-    def __init__(self, coordinates: ParameterCoordinates, compile: bool = False):
+    def __init__(self, coordinates: ParameterCoordinates):
         mode = coordinates.mode
         self.coordinates = coordinates
         self.mode = mode
@@ -81,11 +76,6 @@ class TwistModel:
             ["v_next", "A", "B", "G"],
             {"cse": True},
         )
-        self.symbolic_jacobians_fn = self.jacobians_fn
-        self.compiled = False
-        if compile:
-            name = f"twist_{mode.name}_{'_'.join(coordinates.names)}"
-            (self.jacobians_fn,), self.compiled = compiled_or_vm(name, [self.jacobians_fn])
 
     def step(self, v: np.ndarray, u: np.ndarray, eta: np.ndarray, dt_s: float) -> np.ndarray:
         """Numeric twist step."""

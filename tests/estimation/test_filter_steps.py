@@ -97,10 +97,12 @@ def test_compiled_steps_are_the_filter_equations(robot_name, rigid, request):
     assert np.array_equal(ekf.P, ekf.P.T)
 
 
-def test_compiled_and_virtual_machine_steps_give_the_same_bits(iss_robot):
+@pytest.mark.parametrize("robot_name", ["iss_robot", "granite_robot"])
+def test_compiled_and_virtual_machine_steps_give_the_same_bits(robot_name, request):
+    robot = request.getfixturevalue(robot_name)
     runs = []
     for compile in (True, False):
-        ekf = _filter(iss_robot, compile=compile)
+        ekf = _filter(robot, compile=compile)
         assert ekf.steps.compiled is compile
         rng = np.random.default_rng(7)
         _random_state(ekf, rng)

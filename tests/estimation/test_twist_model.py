@@ -43,25 +43,3 @@ def test_jacobians_match_finite_differences(iss_robot):
             minus[arg][j] -= h
             fd = (tm.step(*plus, 0.1) - tm.step(*minus, 0.1)) / (2 * h)
             np.testing.assert_allclose(mat[:, j], fd, atol=1e-7)
-
-
-@pytest.mark.parametrize("robot_name", ["granite_robot", "iss_robot"])
-def test_compiled_jacobians_are_the_virtual_machines_bits(robot_name, request):
-    """Compiled without fused multiply-adds: the same bits as CasADi's VM."""
-    from rattle6d.solver_store import compiler_available
-
-    if not compiler_available():
-        pytest.skip("no gcc on this machine")
-    robot = request.getfixturevalue(robot_name)
-    mode = robot.mode.name
-    c = ParameterCoordinates(mode, NAMES_6DOF if mode == "iss" else NAMES_3DOF, robot.parameters)
-    vm, compiled = TwistModel(c), TwistModel(c, compile=True)
-    assert compiled.compiled and not vm.compiled
-    rng = np.random.default_rng(3)
-    eta = c.from_parameters(robot.parameters)
-    for _ in range(20):
-        v, u = rng.normal(scale=0.2, size=vm.nv), rng.normal(scale=0.3, size=vm.nu)
-        e = eta + rng.normal(scale=0.1, size=eta.size)
-        ours, theirs = compiled.jacobians(v, u, e, 0.016), vm.jacobians(v, u, e, 0.016)
-        for a, b in zip(ours, theirs, strict=True):
-            np.testing.assert_array_equal(a, b)
