@@ -15,6 +15,10 @@ is an approximation). With the servo "locked" the arm is merged into the root
 Conversions to rattle6d's state at CM0 (:mod:`rattle6d.dynamics.free_flyer`):
 the root link frame and CM0 are two frames of the same body, offset by
 ``robot.placement_cm0_in_base``, so twists and accelerations map by its adjoint.
+
+The step runs as one Function (:mod:`.articulated`, the same algorithm and
+conventions in CasADi, compiled); a model with a joint it does not write keeps
+the numpy RK4 on ``pin.aba``.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import pinocchio as pin
 
 from rattle6d.model.mode import ModeSpec
 from rattle6d.model.robot import Robot
+from rattle6d.sim import articulated
 
 
 def _embed6(mode: ModeSpec, vec: np.ndarray) -> np.ndarray:
@@ -79,6 +84,33 @@ class MultibodyPlant:
         self._twist_axes = list(self.mode.wrench_axes)
         axes = self._twist_axes  # a CM0 wrench acts on the root by the dual adjoint
         self._cm0_to_root = self.placement.toDualActionMatrix()[np.ix_(axes, axes)].copy()
+        self._buffers = None  # the step Function's, bound on the first step
+
+    def __getstate__(self) -> dict:
+        return {**self.__dict__, "_buffers": None}  # bound again on the next step
+
+    def prepare_step(self) -> None:
+        """Load (or build) the step Function and bind it to arrays written in place.
+
+        Done by the first :meth:`step` otherwise; a simulator does it up front,
+        so no build lands inside a run.
+        """
+        if self._buffers is not None:
+            return
+        if not articulated.supported(self.model):
+            self._buffers = False
+            return
+        fn = articulated.StepFunction(self.model, self.nq_root, self.nv_root).function
+        ins = [np.zeros(self.model.nq), np.zeros(self.model.nv), np.zeros(self.nv_root)]
+        ins += [np.zeros(1), articulated.StepFunction.parameters(self.model)]
+        ins += [self._neg_stiffness.copy(), self.damping.copy(), self._q_ref_arm.copy()]
+        outs = [np.zeros(self.model.nq), np.zeros(self.model.nv)]
+        buf, run = fn.buffer()
+        for k, arr in enumerate(ins):
+            buf.set_arg(k, memoryview(arr))
+        for k, arr in enumerate(outs):
+            buf.set_res(k, memoryview(arr))
+        self._buffers = (buf, run, ins, outs)  # the buffer must outlive its runs
 
     # ---- dynamics -------------------------------------------------------------------
     def root_force_from_cm0(self, wrench_cm0: np.ndarray) -> np.ndarray:
@@ -100,6 +132,17 @@ class MultibodyPlant:
 
     def step(self, q, v, root_force, dt_s: float):
         """One RK4 step on the manifold with the root force held constant."""
+        if self._buffers is None:
+            self.prepare_step()
+        if not self._buffers:
+            return self.step_numpy(q, v, root_force, dt_s)
+        _, run, ins, outs = self._buffers
+        ins[0][:], ins[1][:], ins[2][:], ins[3][0] = q, v, root_force, dt_s
+        run()
+        return outs[0].copy(), outs[1].copy()
+
+    def step_numpy(self, q, v, root_force, dt_s: float):
+        """:meth:`step` in numpy on ``pin.aba`` and ``pin.integrate`` (any joint)."""
         model, acc, integrate = self.model, self.acceleration, pin.integrate
         half = 0.5 * dt_s  # the products below group as (0.5 * dt_s) * a
         a1 = acc(q, v, root_force)

@@ -91,6 +91,8 @@ class TruthSimulator:
             self._change_steps.append(round(change.time_s / self.dt_s))
         freq, zeta = self.settings.arm_servo_frequency_hz, self.settings.arm_servo_damping_ratio
         self._plants = [MultibodyPlant(r, freq, zeta) for r in self._robots]
+        for plant in self._plants:
+            plant.prepare_step()
         seeds = np.random.SeedSequence(seed).spawn(3)
         self.actuators = Actuators(
             self.settings.actuators, self.limits, self.mode, np.random.default_rng(seeds[0])
