@@ -23,6 +23,12 @@ layers command and the global plan's timing, and because the data fix it first
 (within about 2 s on the shipped scenarios). The CoM and the inertia take longer
 to settle: on an ISS route, an early hand-off of an inertia estimate still 7 of
 its own sigma off made the run collide.
+
+A rejection hands over only when it holds at two checks in a row with the filter
+locked at both: at most :data:`LOCKED_GATED_FRACTION` of the measurements of the
+second past gated out. A filter that has lost lock (a third of an ISS route's
+measurements gated for 20 s) produces transient estimates with small standard
+deviations, and one of them, 4.3 kg against 15.3 kg, was once handed over.
 """
 
 from __future__ import annotations
@@ -34,6 +40,9 @@ from rattle6d.estimation.estimate import Estimate
 REJECTED_SIGMA = 3.0
 #: Period of the check of the mass in use against the data [s].
 CHECK_PERIOD_S = 1.0
+#: Largest share of a check period's measurements the filter may have gated out for
+#: its estimate to count (a consistent filter gates about 0.3 %, the 99.9 % gate).
+LOCKED_GATED_FRACTION = 0.05
 
 
 class ModelHandoff:
@@ -49,6 +58,8 @@ class ModelHandoff:
         self.period_s, self.mass_std_kg = period_s, mass_std_kg
         self.next_s = period_s
         self.next_check_s = CHECK_PERIOD_S
+        self._rejected_before = False
+        self._counts = (0, 0)  # (gated, valid) measurements at the last check
 
     @classmethod
     def of_run(cls, scenario, estimator) -> ModelHandoff:
@@ -60,6 +71,7 @@ class ModelHandoff:
         if t >= self.next_s - 1e-9:
             self.next_s += self.period_s
             self.next_check_s = t + CHECK_PERIOD_S
+            self._rejected_before = False  # a new model in use: its checks start again
             return "period"
         if self.mass_std_kg is not None and t >= self.next_check_s - 1e-9:
             self.next_check_s = t + CHECK_PERIOD_S
@@ -72,3 +84,21 @@ class ModelHandoff:
             return False
         m, std = float(estimate.named[0]), float(estimate.named_std[0])
         return std < self.mass_std_kg and abs(m - mass_kg) > REJECTED_SIGMA * self.mass_std_kg
+
+    def hands_over_early(self, estimate: Estimate, mass_kg: float, gated: int, valid: int) -> bool:
+        """A check's verdict: the data rejected ``mass_kg`` here and at the check before.
+
+        Args:
+            estimate: The filter's estimate now.
+            mass_kg: Mass of the model in use.
+            gated: Measurements the filter has gated out so far.
+            valid: Valid measurements so far (the share since the last check counts).
+        """
+        gated0, valid0 = self._counts
+        self._counts = (gated, valid)
+        locked = gated - gated0 <= LOCKED_GATED_FRACTION * max(valid - valid0, 1)
+        verdict = locked and self.rejects(estimate, mass_kg)
+        early, self._rejected_before = verdict and self._rejected_before, verdict
+        if early:
+            self._rejected_before = False  # the next model's checks start again
+        return early

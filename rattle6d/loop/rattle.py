@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
@@ -101,13 +102,8 @@ class RattleLoop:
             return self._outcome("no_global_plan", None, wall0, time.perf_counter() - wall0)
         self.trace.global_plans.append(self._positions3(self.gplan.waypoints[:, :n]))
         self.planned_end_s = self.gplan.duration_s
-        self.local = LocalStep(
-            s,
-            self.gplanner,
-            c.estimator,
-            lambda gp: build_local_planner(s, c.robot, gp),
-            nominal=self.nominal,
-        )
+        build = partial(build_local_planner, s, c.robot)  # of a global planner
+        self.local = LocalStep(s, self.gplanner, c.estimator, build, nominal=self.nominal)
         if s.run.excitation.duration_s > 0:
             self._excite_first(x0)
         setup_s = time.perf_counter() - wall0  # models, solvers and the first global plan
@@ -148,7 +144,11 @@ class RattleLoop:
         """The estimate to the planners and the controller (:mod:`.model_handoff`)."""
         est = self.c.estimator.estimate()
         if why == "check":  # early only if the data reject the model's mass
-            if not (self.guard.admits(est) and self.handoff.rejects(est, self.theta_used[0])):
+            gated, valid = self.counters.rejected_measurements, len(self.trace.sensor_t_s)
+            if not (
+                self.handoff.hands_over_early(est, self.theta_used[0], gated, valid)
+                and self.guard.admits(est)
+            ):
                 return
             self.counters.early_model_updates += 1
             what = f"{self.theta_used[0]:.4g} kg, estimate {est.named[0]:.4g} kg"

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from rattle6d.loop.model_handoff import CHECK_PERIOD_S, REJECTED_SIGMA, ModelHandoff
+from rattle6d.loop.model_handoff import (
+    CHECK_PERIOD_S,
+    LOCKED_GATED_FRACTION,
+    REJECTED_SIGMA,
+    ModelHandoff,
+)
 
 STD = np.array([4.0, 0.05, 0.05, 0.3])  # m, cx, cy, Izz (named units)
 
@@ -49,3 +54,28 @@ def test_without_the_mass_estimated_nothing_is_checked_or_rejected():
     h = ModelHandoff(16.0, None)
     assert [h.due(t) for t in (1.0, 2.0, 16.0)] == [None, None, "period"]
     assert not h.rejects(_Estimate([31.4, 0, 0, 1.0], 0.1 * STD), 156.8)
+
+
+def test_an_early_hand_off_needs_two_rejections_in_a_row_with_the_filter_locked():
+    h = ModelHandoff(16.0, STD[0])
+    used, settled = 25.0, 0.1 * STD
+    far = _Estimate([25.0 - 1.01 * REJECTED_SIGMA * STD[0], 0, 0, 1.0], settled)
+    near = _Estimate([25.0, 0, 0, 1.0], settled)
+    per_check = 62  # measurements of one check period
+    gated, valid = 0, 0
+
+    def check(estimate, newly_gated=0):
+        nonlocal gated, valid
+        gated, valid = gated + newly_gated, valid + per_check
+        return h.hands_over_early(estimate, used, gated, valid)
+
+    assert not check(far)  # once: a transient
+    assert check(far)  # twice in a row: handed over
+    assert not check(far)  # the next model's checks start again
+    assert not check(near) and not check(far)  # a rejection after an acceptance: one
+    assert check(far)
+    # with a sixth of the measurements gated the filter has lost lock: no verdict
+    assert not check(far, newly_gated=10) and not check(far)
+    assert check(far, newly_gated=int(LOCKED_GATED_FRACTION * per_check))
+    # a regular hand-off starts the checks again
+    assert not check(far) and h.due(16.0) == "period" and not check(far)

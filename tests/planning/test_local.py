@@ -12,7 +12,11 @@ from rattle6d.model.parameters import InertialParameters
 from rattle6d.model.robot import rigid_body_model
 from rattle6d.planning.information import criterion_value
 from rattle6d.planning.local.constraints import BoxKeepIn, sphere_keep_out
-from rattle6d.planning.local.planner import WARM_CAPPED_ATTEMPTS, LocalPlanner
+from rattle6d.planning.local.planner import (
+    INFORMATIVE_BUDGET_SHARE,
+    WARM_CAPPED_ATTEMPTS,
+    LocalPlanner,
+)
 from rattle6d.planning.local.settings import LocalPlannerSettings
 
 TWIST_STD = (0.002, 0.002)
@@ -302,6 +306,27 @@ def test_iss_information_aware_plan_beats_gamma_zero():
     assert outcome[10.0] < 0.9 * outcome[0.0], outcome
 
 
+def test_iss_informative_solve_past_its_cap_gives_the_presolved_plan():
+    """A cold informative solve that does not converge in its cap: the gamma = 0 presolve."""
+    coords = ParameterCoordinates(
+        "iss", ("m", "cx", "cy", "cz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"), ISS_BODY
+    )
+    eta = coords.from_parameters(ISS_BODY)
+    prior = np.diag(np.full(10, 100.0))
+    planner = make_planner("iss", (), coords.to_named_fn, horizon_steps=16, info_max_iter=2)
+    solves = []
+    solve = planner.nlps.solve
+    planner.nlps.solve = lambda *a, **k: solves.append(a[3]) or solve(*a, **k)
+    x0 = np.r_[0, 0, 0, 0, 0, 0, 1, np.zeros(6)]
+    xg = np.r_[0.15, 0.1, 0.05, 0, 0, 0, 1, np.zeros(6)]
+    plan = planner.plan(x0, xg, eta, prior, 10.0, warm_start=False)
+    assert solves == [0.0, 10.0]  # the presolve, the capped informative solve: no re-solve
+    assert plan.fallback_used == "gamma_zero" and plan.gamma == 0.0
+    assert plan.status == "solver_failed"  # the informative solve's
+    nominal = planner.plan(x0, xg, eta, prior, 0.0, warm_start=False)
+    assert nominal.success and np.array_equal(plan.states, nominal.states)
+
+
 class _NeverReturns:
     """Stands in for a built nlpsol whose solve never ends (fatrop's NaN-KKT hang)."""
 
@@ -332,8 +357,29 @@ def test_replan_deadline_abandons_a_hung_solve_and_falls_back(granite_coords, gr
         object.__setattr__(nlp, "solver", _NeverReturns())
     plan = planner.plan(good.states[2], np.r_[0.05, 0.02, 0, 0, 0, 0], eta, prior, 10.0, weights=w)
     assert plan.status == "deadline" and not plan.success
-    assert plan.deadline_misses == 1  # the rest of the chain found no time left
+    # the informative solve at its share of the budget, the gamma = 0 one at the budget
+    assert plan.deadline_misses == 2
     assert plan.fallback_used == "shifted_previous"
+
+
+def test_hung_informative_solve_leaves_the_budget_for_the_gamma_zero_plan(
+    granite_coords, granite_prior
+):
+    """Abandoned at its share of the budget, an informative solve gives way to gamma = 0."""
+    eta, prior, w = granite_prior
+    planner = make_planner(
+        "granite", (), granite_coords.to_named_fn, horizon_steps=10, replan_period_s=2.0
+    )
+    for nlp in (planner.nlps.cold, planner.nlps.warm):
+        object.__setattr__(nlp, "solver", _NeverReturns())
+    waypoint = np.r_[0.05, 0.02, 0, 0, 0, 0]
+    plan = planner.plan(START, waypoint, eta, prior, 10.0, weights=w, warm_start=False)
+    share = INFORMATIVE_BUDGET_SHARE * planner.settings.time_budget_s
+    assert plan.status == "deadline" and plan.deadline_misses == 1
+    assert plan.fallback_used == "gamma_zero" and plan.gamma == 0.0
+    assert share <= plan.solve_time_s < planner.settings.time_budget_s
+    nominal = planner.plan(START, waypoint, eta, prior, 0.0, weights=w, warm_start=False)
+    assert np.array_equal(plan.states, nominal.states)  # the same cold gamma = 0 solve
 
 
 def test_plan_keeps_the_flight_modes_acceleration(granite_coords, granite_prior):

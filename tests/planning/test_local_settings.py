@@ -17,6 +17,10 @@ def test_defaults_follow_the_paper_and_resolve_by_mode():
     assert g.cold_iteration_cap is None and g.warm_iteration_cap is None
     capped = resolve_strategy(LocalPlannerSettings(cold_iteration_cap=20), GRANITE, 4)
     assert capped.cold_iteration_cap == 20
+    # informative solves: capped on the projected form only, unless set
+    assert (i.info_max_iter, g.info_max_iter) == (60, s.max_iter)
+    assert resolve_strategy(LocalPlannerSettings(info_max_iter=90), ISS, 10).info_max_iter == 90
+    assert resolve_strategy(LocalPlannerSettings(max_iter=40), ISS, 10).info_max_iter == 40
 
 
 def test_relative_weights_default_to_the_authors_and_name_unknowns_zero():
@@ -37,6 +41,8 @@ def test_relative_weights_default_to_the_authors_and_name_unknowns_zero():
         ("warm_iteration_cap", 0, "warm_iteration_cap must be >= 1"),
         ("cold_capped_passes", -1, "cold_capped_passes must be >= 0"),
         ("cold_iteration_cap", -1, "cold_iteration_cap must be >= 0"),
+        ("info_max_iter", 201, "info_max_iter must be <= max_iter = 200"),
+        ("info_max_iter", 0, "info_max_iter must be >= 1"),
         ("cold_capped_mu_init", 0.0, "cold_capped_mu_init must be > 0"),
         ("info_weights", {"mass": 1.0}, "info_weights.mass is not allowed here"),
         ("horizon_steps", 1, "horizon_steps must be >= 2"),

@@ -21,6 +21,11 @@ Informative solves start RTI-like where configured: warm starts run up to
 ``WARM_CAPPED_ATTEMPTS`` capped solves, cold starts one solve capped at
 ``cold_iteration_cap``; a capped iterate is kept only when its inputs,
 re-simulated, meet every constraint, else the full solve continues.
+
+Informative solves are bounded by ``info_max_iter`` iterations, and in wall time
+by :data:`INFORMATIVE_BUDGET_SHARE` of the replan's budget: fatrop's restoration
+phase does not count towards its iteration cap and can run for minutes, and the
+gamma = 0 plan that replaces an abandoned informative solve needs the rest.
 """
 
 from __future__ import annotations
@@ -45,6 +50,10 @@ from rattle6d.planning.local.strategy import resolve_strategy
 #: Capped warm solves tried in a row before the uncapped one (measured on 3-DOF: a
 #: second one rescues the odd replan after a capped cold start, 68 -> ~35 ms).
 WARM_CAPPED_ATTEMPTS = 2
+#: Share of a replan's wall-time budget an informative solve may use (the rest is the
+#: gamma = 0 fallback's). Converged informative solves take well under 1 s, so the
+#: share only ends a solve that would not return at all.
+INFORMATIVE_BUDGET_SHARE = 0.5
 
 
 class LocalPlanner:
@@ -98,6 +107,7 @@ class LocalPlanner:
         self._previous: LocalPlan | None = None
         self._last_eta: np.ndarray | None = None
         self._deadline: float | None = None
+        self._info_deadline: float | None = None
         self._misses = 0
 
     # ---- public -----------------------------------------------------------------------
@@ -141,6 +151,7 @@ class LocalPlanner:
         """
         t0 = time.perf_counter()
         self._deadline = t0 + self.settings.time_budget_s
+        self._info_deadline = t0 + INFORMATIVE_BUDGET_SHARE * self.settings.time_budget_s
         self._misses = 0
         try:
             problem = local_problem(
@@ -170,6 +181,7 @@ class LocalPlanner:
     # ---- strategy -----------------------------------------------------------------------
     def _plan_checked(self, problem: LocalProblem, warm_start: bool, t0: float) -> LocalPlan:
         strategy, nlps, gamma = self.strategy, self.nlps, problem.gamma
+        presolved = None
         if warm_start and self._previous is not None:
             prev = self._previous
             states, inputs, _ = shifted(prev.states, prev.inputs, problem.x_start, self.model)
@@ -194,7 +206,7 @@ class LocalPlanner:
             if strategy.presolve_gamma_zero and gamma > 0:
                 sol = self._solve(problem, states, inputs, 0.0, warm=False)
                 if sol.ok:
-                    states, inputs, warm = sol.states, sol.inputs, True
+                    states, inputs, warm, presolved = sol.states, sol.inputs, True, sol
                     best = self._capped_passes(problem, states, inputs)
                     if best is not None:
                         best = best.with_iterations(best.iterations + sol.iterations)
@@ -216,6 +228,8 @@ class LocalPlanner:
             sol = self._solve(problem, sol.states, sol.inputs, gamma, warm=True)
         if sol.ok:
             return self._keep(problem, sol, None, t0)
+        if gamma > 0 and presolved is not None:  # the gamma = 0 plan is at hand
+            return self._keep(problem, presolved, Fallback.GAMMA_ZERO, t0, sol)
         if gamma > 0:
             retry = self._solve(problem, states, inputs, 0.0, warm=warm)
             if retry.ok:
@@ -223,8 +237,9 @@ class LocalPlanner:
         return self._fallback(problem.x_start, sol.status, sol.message, t0, gamma, problem)
 
     def _solve(self, problem, states, inputs, gamma, warm, nlp=None) -> SolveOutcome:
-        """One solve, abandoned at the replan's deadline (counted)."""
-        sol = self.nlps.solve(problem, states, inputs, gamma, warm, nlp, deadline=self._deadline)
+        """One solve, abandoned at the replan's deadline, or its share of it (counted)."""
+        deadline = self._deadline if gamma == 0 else self._info_deadline
+        sol = self.nlps.solve(problem, states, inputs, gamma, warm, nlp, deadline=deadline)
         self._misses += sol.status is LocalStatus.DEADLINE and sol.message != "no time left"
         return sol
 

@@ -65,6 +65,12 @@ class LocalPlannerSettings(Settings):
         terminal_angular_rate_tol_radps: Terminal region half-width, rate [rad/s].
         solver: ``fatrop`` or ``ipopt``.
         max_iter: Iteration cap of one solve.
+        info_max_iter: Iteration cap of an informative solve (gamma > 0); one that
+            does not converge within it gives way to the gamma = 0 plan. None: 60 on
+            the projected form (6-DOF: converged informative solves took 16-53
+            iterations on the shipped scenarios and two random routes, 83 and 165
+            on two of 16; failing ones ran to the 200 cap at 4-12 ms each), the
+            plain ``max_iter`` on the exact one (3-DOF solves converge in up to ~200).
         tol: Solver tolerance.
         mu_init: Initial barrier of cold solves.
         bound_push: Interior-point bound push of cold solves.
@@ -126,6 +132,7 @@ class LocalPlannerSettings(Settings):
     terminal_angular_rate_tol_radps: float = setting(0.02, gt=0.0)
     solver: SolverName = setting("fatrop", choices=("fatrop", "ipopt"))
     max_iter: int = setting(200, ge=1, le=100000)
+    info_max_iter: int | None = setting(None, ge=1, nullable=True)
     tol: float = setting(1e-6, gt=0.0, le=1.0)
     mu_init: float = setting(0.1, gt=0.0)
     bound_push: float = setting(1e-2, gt=0.0, lt=0.5)
@@ -152,7 +159,7 @@ class LocalPlannerSettings(Settings):
             raise SettingsError(
                 "info_horizon_steps", f"must be <= horizon_steps = {self.horizon_steps}", ni
             )
-        for key in ("warm_iteration_cap", "cold_iteration_cap"):
+        for key in ("warm_iteration_cap", "cold_iteration_cap", "info_max_iter"):
             cap = getattr(self, key)
             if cap is not None and cap > self.max_iter:
                 raise SettingsError(key, f"must be <= max_iter = {self.max_iter}", cap)

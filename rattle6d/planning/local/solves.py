@@ -60,8 +60,8 @@ class NlpSet:
         self._libraries: dict[str, CompiledNlp | None] = {}
         self._worker = DeadlineWorker()  # the solves' process, forked on the first one
         f = strategy.formulation
-        self.cold = self._build(f, warm=False)
-        self.warm = self._build(f, warm=True)
+        self.cold = self._build(f, warm=False, max_iter=strategy.info_max_iter)
+        self.warm = self._build(f, warm=True, max_iter=strategy.info_max_iter)
         # gamma = 0 solves (presolve, fallback, non-informative plans) skip the
         # information states entirely: same problem, far smaller stages.
         self.tracking = {w: self._build("tracking", warm=w) for w in (False, True)}

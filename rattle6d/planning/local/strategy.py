@@ -12,6 +12,10 @@ DEFAULT_DIRECTIONS = 3
 #: Capped passes after the cold presolve of the projected form when the settings name
 #: none (6-DOF measured: cold 1.06 -> 0.69 s, tr(W CRLB) ratio 0.063 -> 0.070).
 DEFAULT_PROJECTED_CAPPED_PASSES = 7
+#: Iteration cap of informative solves of the projected form when the settings name
+#: none (6-DOF measured: converged solves 16-53 iterations in 14 of 16, failing ones
+#: ran to the 200 cap, up to 1.5 s).
+DEFAULT_PROJECTED_INFO_MAX_ITER = 60
 
 
 @dataclass(frozen=True)
@@ -26,6 +30,7 @@ class SolveStrategy:
         cold_capped_passes: Capped passes after that presolve (0: one full solve).
         cold_iteration_cap: Cap of a first cold informative solve (None: none).
         warm_iteration_cap: Cap of a first warm informative solve (None: none).
+        info_max_iter: Iteration cap of a full informative solve.
     """
 
     formulation: str
@@ -35,6 +40,7 @@ class SolveStrategy:
     cold_capped_passes: int
     cold_iteration_cap: int | None
     warm_iteration_cap: int | None
+    info_max_iter: int
 
 
 def resolve_strategy(
@@ -56,6 +62,11 @@ def resolve_strategy(
         passes = s.cold_capped_passes
     else:
         passes = DEFAULT_PROJECTED_CAPPED_PASSES if projected else 0
+    info_max_iter = s.max_iter
+    if s.info_max_iter is not None:
+        info_max_iter = s.info_max_iter
+    elif projected:
+        info_max_iter = min(DEFAULT_PROJECTED_INFO_MAX_ITER, s.max_iter)
     return SolveStrategy(
         formulation=formulation,
         info_steps=info_steps,
@@ -64,4 +75,5 @@ def resolve_strategy(
         cold_capped_passes=passes,
         cold_iteration_cap=s.cold_iteration_cap or None,
         warm_iteration_cap=s.warm_iteration_cap,
+        info_max_iter=info_max_iter,
     )
