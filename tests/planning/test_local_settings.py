@@ -18,7 +18,7 @@ def test_defaults_follow_the_paper_and_resolve_by_mode():
     capped = resolve_strategy(LocalPlannerSettings(cold_iteration_cap=20), GRANITE, 4)
     assert capped.cold_iteration_cap == 20
     # informative solves: capped on the projected form only, unless set
-    assert (i.info_max_iter, g.info_max_iter) == (60, s.max_iter)
+    assert (i.info_max_iter, g.info_max_iter) == (100, s.max_iter)
     assert resolve_strategy(LocalPlannerSettings(info_max_iter=90), ISS, 10).info_max_iter == 90
     assert resolve_strategy(LocalPlannerSettings(max_iter=40), ISS, 10).info_max_iter == 40
 

@@ -66,11 +66,11 @@ class LocalPlannerSettings(Settings):
         solver: ``fatrop`` or ``ipopt``.
         max_iter: Iteration cap of one solve.
         info_max_iter: Iteration cap of an informative solve (gamma > 0); one that
-            does not converge within it gives way to the gamma = 0 plan. None: 60 on
-            the projected form (6-DOF: converged informative solves took 16-53
-            iterations on the shipped scenarios and two random routes, 83 and 165
-            on two of 16; failing ones ran to the 200 cap at 4-12 ms each), the
-            plain ``max_iter`` on the exact one (3-DOF solves converge in up to ~200).
+            does not converge within it gives way to the gamma = 0 plan. None: 100
+            on the projected form (6-DOF: converged informative solves took 16-83
+            iterations on the shipped scenarios and two random routes, 165 in one of
+            16; failing ones ran to the 200 cap at 4-12 ms each), the plain
+            ``max_iter`` on the exact one (3-DOF solves converge in up to ~200).
         tol: Solver tolerance.
         mu_init: Initial barrier of cold solves.
         bound_push: Interior-point bound push of cold solves.

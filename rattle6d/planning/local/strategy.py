@@ -13,9 +13,10 @@ DEFAULT_DIRECTIONS = 3
 #: none (6-DOF measured: cold 1.06 -> 0.69 s, tr(W CRLB) ratio 0.063 -> 0.070).
 DEFAULT_PROJECTED_CAPPED_PASSES = 7
 #: Iteration cap of informative solves of the projected form when the settings name
-#: none (6-DOF measured: converged solves 16-53 iterations in 14 of 16, failing ones
-#: ran to the 200 cap, up to 1.5 s).
-DEFAULT_PROJECTED_INFO_MAX_ITER = 60
+#: none (6-DOF measured: converged solves took 16-83 iterations in 15 of 16, failing
+#: ones ran to the 200 cap, up to 1.5 s; on 11 random routes whose local-plan p95
+#: was 0.8-4.0 s it is now 0.41-0.54 s, and 0.31-0.75 s with a cap of 60).
+DEFAULT_PROJECTED_INFO_MAX_ITER = 100
 
 
 @dataclass(frozen=True)
