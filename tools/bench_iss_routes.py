@@ -123,6 +123,11 @@ def run_one(job: dict) -> dict:
     }
 
 
+def _replaced(summary: dict, kind: str) -> int:
+    """Local plans of a mode's runs that fell back to ``kind`` (a reason's ending)."""
+    return sum(n for reason, n in summary["fallback_reasons"].items() if reason.endswith(kind))
+
+
 def _count(values) -> dict:
     out: dict = {}
     for v in values:
@@ -295,8 +300,11 @@ def render(data: dict) -> str:
         [f"{x['deadline_misses']} ({x['runs_with_deadline_misses']})" for x in s],
     )
     row(
-        "local plans replaced by the global segment",
-        [f"{x['local_fallbacks']}/{x['local_plans']}" for x in s],
+        "local plans replaced by the global segment (by the gamma = 0 plan)",
+        [
+            f"{_replaced(x, 'global segment')}/{x['local_plans']} ({_replaced(x, 'gamma_zero')})"
+            for x in s
+        ],
     )
     row(
         "rejected measurements (pooled)",
