@@ -80,7 +80,7 @@ class ScenarioContext:
 
 def _resolve_urdf(t: Table, key: str, source: Path, value: Any = None) -> Path:
     value = t.raw(key) if value is None else value
-    if not isinstance(value, str) or not value:
+    if not isinstance(value, str) or not value or "\x00" in value:
         raise t.error(
             key,
             "must be a URDF file name (in urdf/) or a path relative to the scenario file",
@@ -295,7 +295,9 @@ def read_world(t: Table, mode: ModeSpec, source: Path, start, goal) -> World:
     keep_in = [_box_zone(b, mode) for b in t.tables("keep_in")]
     keep_out = [_box_zone(b, mode) for b in t.tables("keep_out")]
     files = t.raw("zone_files", [])
-    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+    if not isinstance(files, list) or not all(
+        isinstance(f, str) and "\x00" not in f for f in files
+    ):
         raise t.error(
             "zone_files", "must be a list of paths (relative to the scenario file)", files
         )

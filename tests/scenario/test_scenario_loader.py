@@ -297,6 +297,14 @@ obstacle = { type = "sphere", center_m = [0.0, 0.5], radius_m = 0.1 }
             ("[world]", '[world]\nzone_files = ["missing.json"]'),
             "world.zone_files[0] names no file",
         ),
+        (
+            ('attachments = ["carriage.urdf"]', r'attachments = ["carriage\u0000.urdf"]'),
+            "robot.attachments[0] must be a URDF file name (in urdf/) or a path",
+        ),
+        (
+            ("[world]", r"[world]" "\n" r'zone_files = ["iss\u0000.json"]'),
+            "world.zone_files must be a list of paths",
+        ),
         (("position_m = [0.5, 0.5]", "positon_m = [0.5, 0.5]"), "goal.position_m is required"),
     ],
 )
