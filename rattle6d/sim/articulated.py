@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from rattle6d.dynamics.rigid_body import quaternion_to_rotation, skew, spatial_inertia
 from rattle6d.solver_store import discard, stored_library
 
 __all__ = ["StepFunction", "supported"]
@@ -38,15 +39,9 @@ def supported(model: pin.Model) -> bool:
     return all(k in _REVOLUTE + _PRISMATIC or (k in _ROOTS and i == 0) for i, k in enumerate(kinds))
 
 
-def _skew(w) -> ca.SX:
-    return ca.vertcat(
-        ca.horzcat(0, -w[2], w[1]), ca.horzcat(w[2], 0, -w[0]), ca.horzcat(-w[1], w[0], 0)
-    )
-
-
 def _motion_cross(v: ca.SX) -> ca.SX:
     """``v x`` on motions (6x6), linear part first."""
-    wx, vx = _skew(v[3:]), _skew(v[:3])
+    wx, vx = skew(v[3:]), skew(v[:3])
     return ca.vertcat(ca.horzcat(wx, vx), ca.horzcat(ca.SX.zeros(3, 3), wx))
 
 
@@ -58,26 +53,12 @@ def _force_cross(v: ca.SX) -> ca.SX:
 def _inverse_action(rot, trans) -> ca.SX:
     """Matrix of ``M.actInv`` on motions for ``M = (rot, trans)``: parent to child."""
     rt = rot.T
-    return ca.vertcat(ca.horzcat(rt, -rt @ _skew(trans)), ca.horzcat(ca.SX.zeros(3, 3), rt))
+    return ca.vertcat(ca.horzcat(rt, -rt @ skew(trans)), ca.horzcat(ca.SX.zeros(3, 3), rt))
 
 
 def _rotation(axis: np.ndarray, cos, sin) -> ca.SX:
     k = ca.DM(np.outer(axis, axis))
-    return cos * ca.DM.eye(3) + sin * ca.DM(_skew_np(axis)) + (1 - cos) * k
-
-
-def _skew_np(w: np.ndarray) -> np.ndarray:
-    return np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0.0]])
-
-
-def _quat_matrix(qv) -> ca.SX:
-    """Rotation of a unit quaternion ``(x, y, z, w)`` (Eigen's formula)."""
-    x, y, z, w = qv[0], qv[1], qv[2], qv[3]
-    return ca.vertcat(
-        ca.horzcat(1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
-        ca.horzcat(2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
-        ca.horzcat(2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
-    )
+    return cos * ca.DM.eye(3) + sin * ca.DM(pin.skew(axis)) + (1 - cos) * k
 
 
 def _spd_solve(d: ca.SX, b: ca.SX) -> ca.SX:
@@ -121,7 +102,7 @@ class _Joint:
         """Joint motion ``(R, p)`` of the joint's frame in its placement frame."""
         qi = q[self.iq : self.iq + self.nq]
         if self.kind == "JointModelFreeFlyer":
-            return _quat_matrix(qi[3:7]), qi[:3]
+            return quaternion_to_rotation(qi[3:7]), qi[:3]
         if self.kind == "JointModelPlanar":
             c, s = qi[2], qi[3]
             rot = ca.vertcat(ca.horzcat(c, -s, 0), ca.horzcat(s, c, 0), ca.horzcat(0, 0, 1))
@@ -139,17 +120,6 @@ class _Joint:
 
 def _joints(model: pin.Model) -> list[_Joint]:
     return [_Joint(model, i) for i in range(1, model.njoints)]
-
-
-def _inertia_matrix(pi: ca.SX) -> ca.SX:
-    """Spatial inertia (6x6) of Pinocchio's dynamic parameters ``[m, m c, I_o]``.
-
-    ``I_o`` about the frame's origin in the order ``xx, xy, yy, xz, yz, zz``.
-    """
-    m, mc = pi[0], pi[1:4]
-    xx, xy, yy, xz, yz, zz = (pi[k] for k in range(4, 10))
-    rot = ca.vertcat(ca.horzcat(xx, xy, xz), ca.horzcat(xy, yy, yz), ca.horzcat(xz, yz, zz))
-    return ca.vertcat(ca.horzcat(m * ca.SX.eye(3), -_skew(mc)), ca.horzcat(_skew(mc), rot))
 
 
 def aba(joints: list[_Joint], nv: int, q: ca.SX, v: ca.SX, tau: ca.SX, params: ca.SX) -> ca.SX:
@@ -175,7 +145,7 @@ def aba(joints: list[_Joint], nv: int, q: ca.SX, v: ca.SX, tau: ca.SX, params: c
         else:
             vi = xi @ vel[j.parent - 1] + v_joint
             ci = _motion_cross(vi) @ v_joint
-        inertia = _inertia_matrix(params[10 * k : 10 * k + 10])
+        inertia = spatial_inertia(params[10 * k : 10 * k + 10])
         x_inv.append(xi)
         vel.append(vi)
         bias.append(ci)
@@ -230,9 +200,9 @@ def _integrate_se3(qi: ca.SX, vi: ca.SX) -> ca.SX:
     half_sinc = _small(t2, ca.sin(0.5 * th) / th, 0.5 - t2 / 48)
     c1 = _small(t2, (1 - ca.cos(th)) / t2, 0.5 - t2 / 24)
     c2 = _small(t2, (th - ca.sin(th)) / (t2 * th), 1.0 / 6 - t2 / 120)
-    wx = _skew(w)
+    wx = skew(w)
     trans = lin + c1 * (wx @ lin) + c2 * (wx @ (wx @ lin))
-    rot0 = _quat_matrix(qi[3:7])
+    rot0 = quaternion_to_rotation(qi[3:7])
     p_next = qi[:3] + rot0 @ trans
     e = ca.vertcat(half_sinc * w, ca.cos(0.5 * ca.sqrt(t2)))
     x0, y0, z0, w0 = qi[3], qi[4], qi[5], qi[6]
